@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Configures and builds terrain-lod. Usage: scripts/build.sh [release|asan]  (default release)
+# release -> build/release, asan -> build/asan (AddressSanitizer + UndefinedBehaviorSanitizer).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+kind=${1:-release}
+case "$kind" in
+  release) flags=(-DCMAKE_BUILD_TYPE=Release) ;;
+  asan) flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DTERRAIN_SANITIZE=ON -DTERRAIN_BENCH=OFF) ;;
+  *) echo "usage: scripts/build.sh [release|asan]" >&2; exit 2 ;;
+esac
+jobs=${TERRAIN_JOBS:-$(nproc)}
+cmake -S . -B "build/$kind" -G Ninja "${flags[@]}" >/dev/null
+cmake --build "build/$kind" -j "$jobs"

@@ -1,0 +1,15 @@
+#include "service/commands/commands.h"
+
+namespace terrain::cli {
+
+// One line per subcommand; each is defined in service/commands/<name>.cpp.
+extern const Command mesh_info_command;
+
+const std::vector<Command>& commands() {
+    static const std::vector<Command> all = {
+        mesh_info_command,
+    };
+    return all;
+}
+
+}  // namespace terrain::cli
