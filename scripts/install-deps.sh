@@ -1,8 +1,12 @@
 #!/usr/bin/env bash
-# Installs everything terrain-lod needs to build, test and run on Debian 12 (bookworm).
-# Used by .ci/run, by the README's set-up command and by docker/Dockerfile, so that what CI proves
-# is what the image does. Idempotent; needs root (or sudo).
+# Installs what terrain-lod needs on Debian 12 (bookworm).
+#   scripts/install-deps.sh          everything to build, test and run (used by .ci/run, the README
+#                                    and the build stage of docker/Dockerfile)
+#   scripts/install-deps.sh runtime  only the shared libraries the built binary loads (the slim
+#                                    runtime stage of docker/Dockerfile)
+# One list, one script, so that what CI proves is what the image does. Idempotent; needs root or sudo.
 set -euo pipefail
+mode=${1:-all}
 SUDO=""
 if [ "$(id -u)" != 0 ]; then SUDO=sudo; fi
 export DEBIAN_FRONTEND=noninteractive
@@ -17,10 +21,20 @@ BUILD_PKGS=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 curl ca-certificates
 )
-
-# Only what the tests and the walkthrough drive from outside the binary.
+# Driven from outside the binary by the tests and the walkthrough.
 TEST_PKGS=( wrk )
+RUNTIME_PKGS=(
+  libpcl-common1.13 libpcl-io1.13 libpcl-filters1.13 libpcl-kdtree1.13 libpcl-search1.13
+  libgdal32 libproj25 proj-data libgeographiclib23 libcpp-httplib0.11
+  libgmp10 libmpfr6 zlib1g curl ca-certificates
+)
+
+case "$mode" in
+  all) pkgs=("${BUILD_PKGS[@]}" "${TEST_PKGS[@]}") ;;
+  runtime) pkgs=("${RUNTIME_PKGS[@]}") ;;
+  *) echo "usage: scripts/install-deps.sh [all|runtime]" >&2; exit 2 ;;
+esac
 
 $SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${BUILD_PKGS[@]}" "${TEST_PKGS[@]}" >/dev/null
-echo "install-deps: done"
+$SUDO apt-get install -y -qq --no-install-recommends "${pkgs[@]}" >/dev/null
+echo "install-deps ($mode): done"
