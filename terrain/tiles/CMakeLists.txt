@@ -1,0 +1,4 @@
+# Cesium quantized-mesh-1.0 tiles: geographic TMS math, tile codec, gzip, layer.json.
+add_library(terrain_tiles STATIC tms.cpp quantized_mesh.cpp gzip.cpp layer_json.cpp)
+target_include_directories(terrain_tiles PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(terrain_tiles PUBLIC terrain_mesh nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB)

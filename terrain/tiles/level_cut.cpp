@@ -1,0 +1,119 @@
+#include "terrain/tiles/level_cut.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace terrain {
+
+PostLocator::PostLocator(const ProgressiveMesh& pm)
+    : pm_(pm),
+      tri_(pm.original().positions.size(), kNone),
+      corners_(pm.original().positions.size()),
+      err_(pm.original().positions.size(), 0.f) {}
+
+bool PostLocator::still_valid(uint32_t post) const {
+    const uint32_t t = tri_[post];
+    return t != kNone && pm_.is_alive(t) && pm_.current_triangle(t) == corners_[post];
+}
+
+// The alive triangle across edge (a -> b) of triangle t, i.e. the one holding the edge b -> a.
+static uint32_t across(const ProgressiveMesh& pm, uint32_t t, uint32_t a, uint32_t b) {
+    for (uint32_t s : pm.star(a)) {
+        if (s == t) continue;
+        const auto c = pm.current_triangle(s);
+        for (int i = 0; i < 3; ++i)
+            if (c[i] == b && c[(i + 1) % 3] == a) return s;
+    }
+    return kNone;
+}
+
+// Visibility walk from a triangle of the post's representative's star towards the post. A
+// triangle whose corners all see the post on their inner side contains it. Choosing among
+// several crossable edges at random keeps the walk from cycling in a non-Delaunay mesh.
+uint32_t PostLocator::locate(uint32_t post) {
+    const Vec3 q = pm_.original().positions[post];
+    const uint32_t rep = pm_.representative(post);
+    auto star = pm_.star(rep);
+    if (star.empty()) return kNone;
+    uint32_t t = star[0];
+    for (int steps = 0; steps < 1 << 16; ++steps) {
+        const auto c = pm_.current_triangle(t);
+        int crossable[3], n = 0;
+        for (int i = 0; i < 3; ++i)
+            if (signed_area2_xy(pm_.position(c[i]), pm_.position(c[(i + 1) % 3]), q) < 0) crossable[n++] = i;
+        if (n == 0) return t;
+        rng_ = rng_ * 1664525u + 1013904223u;
+        const int i = crossable[(rng_ >> 16) % n];
+        const uint32_t next = across(pm_, t, c[i], c[(i + 1) % 3]);
+        if (next == kNone) return kNone;  // walked off the border: the post is outside the mesh
+        t = next;
+    }
+    return kNone;
+}
+
+uint32_t PostLocator::containing_triangle(uint32_t post) {
+    if (still_valid(post)) return tri_[post];
+    const uint32_t t = locate(post);
+    tri_[post] = t;
+    if (t == kNone) {
+        err_[post] = -1;
+        return kNone;
+    }
+    const auto c = pm_.current_triangle(t);
+    corners_[post] = c;
+    const Vec3 a = pm_.position(c[0]), b = pm_.position(c[1]), d = pm_.position(c[2]);
+    const Vec3 q = pm_.original().positions[post];
+    const double area = signed_area2_xy(a, b, d);
+    const double wa = signed_area2_xy(q, b, d) / area, wb = signed_area2_xy(a, q, d) / area;
+    const double z = wa * a.z + wb * b.z + (1 - wa - wb) * d.z;
+    err_[post] = float(std::abs(q.z - z));
+    return t;
+}
+
+double PostLocator::vertical_error(uint32_t post) {
+    if (pm_.is_visible(post)) return 0;  // the post is a vertex of the current mesh
+    containing_triangle(post);
+    return err_[post];
+}
+
+CutStats cut_to_vertical_error(ProgressiveMesh& pm, PostLocator& locator, const std::vector<uint32_t>& posts,
+                               double max_error) {
+    CutStats stats;
+    std::vector<uint32_t> work(posts), over, next;
+    std::vector<uint32_t> expand;
+    while (!work.empty()) {
+        ++stats.rounds;
+        over.clear();
+        next.clear();
+        for (uint32_t p : work) {
+            if (pm.is_visible(p)) continue;  // exact from now on: expansions never hide a vertex
+            ++stats.checked;
+            const double e = locator.vertical_error(p);
+            next.push_back(p);
+            if (e > max_error || e < 0) over.push_back(p);
+        }
+        if (over.empty()) break;
+        expand.clear();
+        for (uint32_t p : over) expand.push_back(pm.representative(p));
+        std::sort(expand.begin(), expand.end());
+        expand.erase(std::unique(expand.begin(), expand.end()), expand.end());
+        size_t done = 0;
+        // Newest trees first: they were collapsed last, so expanding them is closest to the
+        // recorded order and least often blocked.
+        for (auto it = expand.rbegin(); it != expand.rend(); ++it)
+            if (pm.is_visible(*it) && !pm.is_leaf(*it) && pm.force_expand(*it)) ++done;
+        stats.expansions += done;
+        if (done == 0) break;  // every over-error post is blocked: report, do not loop
+        work.swap(next);
+    }
+    stats.max_error = 0;
+    stats.posts_over = 0;
+    for (uint32_t p : posts) {
+        const double e = locator.vertical_error(p);
+        stats.max_error = std::max(stats.max_error, e);
+        if (e > max_error || e < 0) ++stats.posts_over;
+    }
+    return stats;
+}
+
+}  // namespace terrain

@@ -1,0 +1,62 @@
+// The level-of-detail pyramid: for each TMS level, the progressive mesh is cut so that no original
+// post is farther (vertically) than the level's target error from the surface, and that ONE global
+// mesh is clipped exactly to every tile rectangle of the level (clip.h), so neighbouring tiles
+// share their border vertices and heights: crack-free by construction.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "terrain/geo/local_frame.h"
+#include "terrain/pm/progressive_mesh.h"
+#include "terrain/tiles/level_cut.h"
+#include "terrain/tiles/tms.h"
+
+namespace terrain {
+
+struct PyramidOptions {
+    int max_zoom = -1;           // -1: the level matching the data's post spacing (max_zoom_for_spacing)
+    double post_spacing_m = 0;   // needed when max_zoom is -1
+    // A level's target vertical error is quality x CesiumJS's geometric error for that level
+    // (level_geometric_error): 1 serves exactly what Cesium assumes; smaller is finer.
+    double quality = 1.0;
+    std::function<void(double fraction, const char* what)> progress;  // may be empty
+};
+
+struct LevelReport {
+    int z = 0;
+    double target_error = 0;     // metres
+    double measured_error = 0;   // max vertical error over all posts of the level's global mesh
+    size_t posts_over = 0;       // posts above target (0 unless an expansion was refused)
+    size_t mesh_triangles = 0;   // the level's global mesh
+    size_t tiles = 0, tile_triangles = 0, bytes = 0;  // what was written (gzip bytes)
+};
+
+struct PyramidResult {
+    int max_zoom = 0;
+    GeoRect bounds;                                  // of the data, degrees
+    std::vector<std::vector<TileRange>> available;   // per level 0..max_zoom
+    std::vector<LevelReport> levels;
+};
+
+// Receives every tile: gzip-compressed quantized-mesh bytes with all extensions (octvertexnormals,
+// watermask, metadata); a server strips what the client did not ask for.
+using TileSink = std::function<void(const TileId&, const std::vector<uint8_t>&)>;
+
+// Cuts `pm` (a terrain progressive mesh in `frame`'s ENU metres, in its coarsest state) level by
+// level, finest last, and hands every tile to `sink`. On return `pm` holds the max-zoom cut.
+PyramidResult build_pyramid(ProgressiveMesh& pm, const LocalFrame& frame, const PyramidOptions& options,
+                            const TileSink& sink);
+
+// Cuts the tiles of level z intersecting `region` (degrees) from pm's current mesh; used for the
+// pyramid and for re-cutting after a bbox refinement. `available` (all levels) feeds each tile's
+// metadata extension. Returns the tiles written and their stats in `report`.
+std::vector<TileId> cut_level_tiles(const ProgressiveMesh& pm, const LocalFrame& frame, int z, const GeoRect& region,
+                                    const std::vector<std::vector<TileRange>>& available, const TileSink& sink,
+                                    LevelReport& report);
+
+// Rows of consecutive tiles as availability ranges (sorted by y then x).
+std::vector<TileRange> ranges_of(int z, std::vector<TileId> tiles);
+
+}  // namespace terrain
