@@ -1,0 +1,204 @@
+// PCD (PCL's own format: ascii, binary, binary_compressed) and PLY point clouds through PCL's
+// readers. We read into PCLPointCloud2 rather than PointXYZ so double-typed x/y/z (projected
+// coordinates need them) keep their precision; PLY faces are ignored (vertices only).
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <vector>
+#include <mutex>
+#include <string>
+
+#include <pcl/PCLPointCloud2.h>
+#include <pcl/console/print.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/io/ply_io.h>
+
+#include "terrain/io/readers.h"
+
+namespace terrain::io_detail {
+
+namespace {
+
+void quiet_pcl() {
+    // PCL reports problems on stderr; our ReadError is the message users should see.
+    static std::once_flag once;
+    std::call_once(once, [] { pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS); });
+}
+
+int field_size(uint8_t type) {
+    switch (type) {
+        case pcl::PCLPointField::INT8: case pcl::PCLPointField::UINT8: return 1;
+        case pcl::PCLPointField::INT16: case pcl::PCLPointField::UINT16: return 2;
+        case pcl::PCLPointField::INT32: case pcl::PCLPointField::UINT32: case pcl::PCLPointField::FLOAT32: return 4;
+        case pcl::PCLPointField::FLOAT64: return 8;
+        default: return 0;
+    }
+}
+
+template <class T>
+double load(const uint8_t* p) {
+    T v;
+    std::memcpy(&v, p, sizeof v);
+    return static_cast<double>(v);
+}
+
+double read_value(const uint8_t* p, uint8_t type) {
+    switch (type) {
+        case pcl::PCLPointField::INT8: return load<int8_t>(p);
+        case pcl::PCLPointField::UINT8: return load<uint8_t>(p);
+        case pcl::PCLPointField::INT16: return load<int16_t>(p);
+        case pcl::PCLPointField::UINT16: return load<uint16_t>(p);
+        case pcl::PCLPointField::INT32: return load<int32_t>(p);
+        case pcl::PCLPointField::UINT32: return load<uint32_t>(p);
+        case pcl::PCLPointField::FLOAT32: return load<float>(p);
+        default: return load<double>(p);
+    }
+}
+
+SourcePoints convert(const pcl::PCLPointCloud2& cloud, const std::string& path, const char* format) {
+    const pcl::PCLPointField* axes[3] = {nullptr, nullptr, nullptr};
+    for (const auto& f : cloud.fields) {
+        for (int a = 0; a < 3; ++a)
+            if (f.name == std::string(1, "xyz"[a])) axes[a] = &f;
+    }
+    for (int a = 0; a < 3; ++a) {
+        if (!axes[a]) throw ReadError(path + ": point cloud has no '" + std::string(1, "xyz"[a]) + "' field");
+        const int s = field_size(axes[a]->datatype);
+        if (s == 0 || axes[a]->offset + static_cast<size_t>(s) > cloud.point_step)
+            throw ReadError(path + ": field '" + axes[a]->name + "' has an unsupported type or lies outside the point");
+    }
+    if (cloud.is_bigendian) throw ReadError(path + ": big-endian point data is not supported");
+    const size_t width = cloud.width, height = cloud.height;
+    if (height > 0 && width > 0 &&
+        (cloud.row_step < width * cloud.point_step || cloud.data.size() / cloud.row_step < height))
+        throw ReadError(path + ": point data is shorter than the header declares");
+
+    SourcePoints out;
+    out.format = format;
+    out.declared_points = width * height;
+    out.points.reserve(width * height);
+    for (size_t r = 0; r < height; ++r) {
+        const uint8_t* row = cloud.data.data() + r * cloud.row_step;
+        for (size_t c = 0; c < width; ++c) {
+            const uint8_t* p = row + c * cloud.point_step;
+            Vec3 q{read_value(p + axes[0]->offset, axes[0]->datatype), read_value(p + axes[1]->offset, axes[1]->datatype),
+                   read_value(p + axes[2]->offset, axes[2]->datatype)};
+            // NaN is how PCL marks invalid points of organised clouds: a hole, not an error.
+            if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z)) continue;
+            out.points.push_back(q);
+        }
+    }
+    return out;
+}
+
+// PCL's PCDReader trusts its header (a header without FIELDS crashes it), so the header is
+// checked here first against the PCD v0.7 layout: VERSION, FIELDS, SIZE, TYPE, COUNT, WIDTH,
+// HEIGHT, VIEWPOINT, POINTS, DATA, and the binary body must be as long as the header says.
+void check_pcd_header(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    if (!f) throw ReadError(path + ": cannot open for reading");
+    auto bad = [&](const std::string& why) { throw ReadError(path + ": not a readable PCD file (" + why + ")"); };
+    std::vector<std::string> fields, sizes, types, counts;
+    long long width = -1, height = 1, points = -1;
+    std::string data, line;
+    size_t header_bytes = 0;
+    while (data.empty() && std::getline(f, line)) {
+        header_bytes += line.size() + 1;
+        if (header_bytes > (1 << 16)) bad("header longer than 64 KiB");
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        std::istringstream ls(line);
+        std::string key;
+        if (!(ls >> key) || key[0] == '#') continue;
+        std::vector<std::string> v;
+        for (std::string t; ls >> t;) v.push_back(t);
+        auto number = [&](long long& out) {
+            if (v.size() != 1) bad(key + " needs one value");
+            try {
+                size_t used = 0;
+                out = std::stoll(v[0], &used);
+                if (used != v[0].size() || out < 0) bad("bad " + key + " value \"" + v[0] + "\"");
+            } catch (const std::logic_error&) {
+                bad("bad " + key + " value \"" + v[0] + "\"");
+            }
+        };
+        if (key == "FIELDS") fields = v;
+        else if (key == "SIZE") sizes = v;
+        else if (key == "TYPE") types = v;
+        else if (key == "COUNT") counts = v;
+        else if (key == "WIDTH") number(width);
+        else if (key == "HEIGHT") number(height);
+        else if (key == "POINTS") number(points);
+        else if (key == "DATA") data = v.empty() ? "?" : v[0];
+        else if (key != "VERSION" && key != "VIEWPOINT") bad("unknown header line \"" + key + "\"");
+    }
+    if (data.empty()) bad("no DATA line");
+    if (data != "ascii" && data != "binary" && data != "binary_compressed") bad("unknown DATA type \"" + data + "\"");
+    if (fields.empty()) bad("no FIELDS");
+    if (sizes.size() != fields.size() || types.size() != fields.size() || (!counts.empty() && counts.size() != fields.size()))
+        bad("FIELDS, SIZE, TYPE and COUNT disagree in length");
+    if (width < 0) bad("no WIDTH");
+    if (points >= 0 && width * height != points) bad("WIDTH x HEIGHT differs from POINTS");
+    long long point_step = 0;
+    for (size_t i = 0; i < fields.size(); ++i) {
+        const std::string& t = types[i];
+        const std::string& z = sizes[i];
+        const bool ok = (t == "F" && (z == "4" || z == "8")) ||
+                        ((t == "I" || t == "U") && (z == "1" || z == "2" || z == "4" || z == "8"));
+        if (!ok) bad("field " + fields[i] + " has TYPE " + t + " SIZE " + z);
+        long long count = 1;
+        if (!counts.empty()) {
+            try {
+                count = std::stoll(counts[i]);
+            } catch (const std::logic_error&) {
+                count = -1;
+            }
+            if (count < 1 || count > 1 << 20) bad("bad COUNT for field " + fields[i]);
+        }
+        point_step += std::stoll(z) * count;
+    }
+    if (data == "ascii") return;
+    f.seekg(0, std::ios::end);
+    const long long body = static_cast<long long>(f.tellg()) - static_cast<long long>(header_bytes);
+    const long long n = width * height;
+    if (data == "binary") {
+        if (body < 0 || (point_step > 0 && n > body / point_step)) bad("binary data shorter than WIDTH x HEIGHT points");
+        return;
+    }
+    // binary_compressed: u32 compressed size, u32 uncompressed size, then the LZF stream.
+    if (body < 8) bad("compressed data missing");
+    f.seekg(static_cast<std::streamoff>(header_bytes));
+    uint32_t sz[2] = {0, 0};
+    f.read(reinterpret_cast<char*>(sz), sizeof sz);
+    if (sz[0] > body - 8) bad("compressed data shorter than its size field");
+    if (point_step > 0 && static_cast<long long>(sz[1]) != n * point_step) bad("uncompressed size differs from WIDTH x HEIGHT points");
+}
+
+}  // namespace
+
+// PCL reports failure by return code, sometimes by exception; either becomes our ReadError.
+template <class Load>
+SourcePoints load_with_pcl(const std::string& path, const char* format, const char* what, Load load) {
+    quiet_pcl();
+    pcl::PCLPointCloud2 cloud;
+    int rc = -1;
+    try {
+        rc = load(cloud);
+    } catch (const std::exception& e) {
+        throw ReadError(path + ": not a readable " + what + " file (" + e.what() + ")");
+    }
+    if (rc < 0) throw ReadError(path + ": not a readable " + what + " file (bad header or truncated data)");
+    return convert(cloud, path, format);
+}
+
+SourcePoints read_pcd(const std::string& path) {
+    check_pcd_header(path);
+    return load_with_pcl(path, "pcd", "PCD", [&](pcl::PCLPointCloud2& c) { return pcl::io::loadPCDFile(path, c); });
+}
+
+SourcePoints read_ply(const std::string& path) {
+    return load_with_pcl(path, "ply", "PLY", [&](pcl::PCLPointCloud2& c) { return pcl::io::loadPLYFile(path, c); });
+}
+
+}  // namespace terrain::io_detail
