@@ -1,0 +1,1 @@
+terrain_test(test_ingest SOURCES test_ingest.cpp test_ingest_errors.cpp LIBS terrain_ingest terrain_triangulate)
