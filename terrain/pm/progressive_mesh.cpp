@@ -1,0 +1,1112 @@
+// Collapse-tree progressive mesh: "A Simulated Annealing Algorithm for Progressive Mesh
+// Optimization", sections III.A-C (collapse points, relevant vertices, collapse trees, disordered
+// expansion), with the legality rules of view-dependent progressive meshes (Hoppe 1997, El-Sana and
+// Varshney 1999, Kim and Lee 2001) as summarised in ../shared/reference/selective-refinement.md.
+//
+// State: per original triangle its current corners (cur_) and an alive flag; per visible node its
+// star (alive original triangle ids) in a pooled block. Everything else (neighbours, borders) is
+// derived from the stars. Checks fill scratch_ with the triangles an operation would produce, test
+// them, and only then the operation is applied, so a refused operation changes nothing.
+#include "terrain/pm/progressive_mesh.h"
+
+#include <zlib.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <stdexcept>
+
+namespace terrain {
+
+namespace {
+
+// Relative area below which a new triangle counts as degenerate (twice the area against the
+// squared longest edge). Original triangles are exempt (only their sign is checked), so a sliver of
+// the input can always be restored.
+constexpr double kAreaEps = 1e-14;
+// Collinearity tolerance for removing a border vertex of a terrain: |cross| <= eps * (l1^2 + l2^2).
+constexpr double kCollinearEps = 1e-9;
+constexpr size_t kTxBudget = 1u << 16;  // expansion attempts per force_expand call
+
+uint32_t size_class(uint32_t cap) {
+    uint32_t k = 0;
+    while ((4u << k) < cap) ++k;
+    return k;
+}
+
+XYBox point_box(Vec3 p) { return {p.x, p.y, p.x, p.y}; }
+XYBox box_union(const XYBox& a, const XYBox& b) {
+    return {std::min(a.min_x, b.min_x), std::min(a.min_y, b.min_y), std::max(a.max_x, b.max_x),
+            std::max(a.max_y, b.max_y)};
+}
+
+double max_edge2_xy(Vec3 a, Vec3 b, Vec3 c) {
+    auto l = [](Vec3 u, Vec3 v) { return (u.x - v.x) * (u.x - v.x) + (u.y - v.y) * (u.y - v.y); };
+    return std::max({l(a, b), l(b, c), l(c, a)});
+}
+double max_edge2(Vec3 a, Vec3 b, Vec3 c) {
+    return std::max({dot(a - b, a - b), dot(b - c, b - c), dot(c - a, c - a)});
+}
+
+// Closest distance from p to triangle abc (region test on the barycentric parameters).
+double point_triangle_distance(Vec3 p, Vec3 a, Vec3 b, Vec3 c) {
+    const Vec3 ab = b - a, ac = c - a, ap = p - a;
+    const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+    if (d1 <= 0 && d2 <= 0) return length(ap);
+    const Vec3 bp = p - b;
+    const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+    if (d3 >= 0 && d4 <= d3) return length(bp);
+    const double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) return length(p - (a + ab * (d1 / (d1 - d3))));
+    const Vec3 cp = p - c;
+    const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+    if (d6 >= 0 && d5 <= d6) return length(cp);
+    const double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) return length(p - (a + ac * (d2 / (d2 - d6))));
+    const double va = d3 * d6 - d5 * d4;
+    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+        return length(p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)))));
+    const double denom = va + vb + vc;
+    if (!(std::abs(denom) > 0)) return std::min({length(ap), length(bp), length(cp)});
+    const double v = vb / denom, w = vc / denom;
+    return length(p - (a + ab * v + ac * w));
+}
+
+int corner_index(const std::array<uint32_t, 3>& c, uint32_t v) {
+    return c[0] == v ? 0 : c[1] == v ? 1 : c[2] == v ? 2 : -1;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- construction
+
+ProgressiveMesh::ProgressiveMesh(Mesh original, SurfaceKind kind) : orig_(std::move(original)), kind_(kind) {
+    if (orig_.positions.size() >= size_t(kNone) / 2 || orig_.triangles.size() >= size_t(kNone))
+        throw std::invalid_argument("progressive mesh: too many vertices or triangles");
+    const std::string bad = validate_manifold(orig_);
+    if (!bad.empty()) throw std::invalid_argument("progressive mesh: input mesh is not an oriented manifold: " + bad);
+    if (kind_ == SurfaceKind::terrain && count_non_ccw_xy(orig_) != 0)
+        throw std::invalid_argument("progressive mesh: terrain input has triangles that are not counter-clockwise in xy");
+    const uint32_t n = uint32_t(orig_.positions.size());
+    nodes_.resize(n);
+    for (uint32_t v = 0; v < n; ++v) {
+        nodes_[v].position_leaf = v;
+        nodes_[v].leaf_box = point_box(orig_.positions[v]);
+    }
+    visible_.assign(n, 1);
+    rebuild_from_cut();
+    build_grid();
+}
+
+void ProgressiveMesh::grow_node_arrays(size_t n) {
+    if (visible_.size() < n) visible_.resize(n, 0);
+    if (vis_pos_.size() < n) vis_pos_.resize(n, kNone);
+    if (stars_.size() < n) stars_.resize(n);
+    if (err_valid_.size() < n) err_valid_.resize(n, 0);
+    if (forced_.size() < n) forced_.resize(n, 0);
+    ensure_scratch(n);
+}
+
+void ProgressiveMesh::ensure_scratch(size_t n) const {
+    if (mark_a_.size() >= n) return;
+    const size_t m = std::max(n, mark_a_.size() * 3 / 2);
+    mark_a_.resize(m, 0);
+    mark_b_.resize(m, 0);
+    mark_f_.resize(m, 0);
+    out_third_.resize(m, kNone);
+    in_third_.resize(m, kNone);
+    cnt_a_.resize(m, 0);
+    cnt_b_.resize(m, 0);
+}
+
+uint32_t ProgressiveMesh::next_stamp() const {
+    if (++stamp_ == 0) {
+        std::fill(mark_a_.begin(), mark_a_.end(), 0);
+        std::fill(mark_b_.begin(), mark_b_.end(), 0);
+        std::fill(mark_f_.begin(), mark_f_.end(), 0);
+        stamp_ = 1;
+    }
+    return stamp_;
+}
+
+// Derives alive triangles, corners, stars and the visible list from nodes_ and visible_ (used by the
+// constructor and by load). Throws when the cut is not a cut.
+void ProgressiveMesh::rebuild_from_cut() {
+    const size_t nn = nodes_.size();
+    const uint32_t nv = uint32_t(orig_.positions.size());
+    grow_node_arrays(nn + 1);
+    visible_list_.clear();
+    for (uint32_t v = 0; v < nn; ++v) {
+        vis_pos_[v] = kNone;
+        stars_[v] = {};
+        err_valid_[v] = 0;
+        if (visible_[v]) {
+            vis_pos_[v] = uint32_t(visible_list_.size());
+            visible_list_.push_back(v);
+        }
+    }
+    // every leaf has exactly one visible node on its path to the root
+    std::vector<uint32_t> rep(nv);
+    for (uint32_t l = 0; l < nv; ++l) {
+        uint32_t r = kNone, x = l;
+        size_t steps = 0;
+        while (x != kNone) {
+            if (visible_[x]) {
+                if (r != kNone)
+                    throw std::runtime_error("inconsistent cut: original vertex " + std::to_string(l) +
+                                             " has two visible ancestors");
+                r = x;
+            }
+            x = nodes_[x].parent;
+            if (++steps > nn) throw std::runtime_error("inconsistent forest: parent cycle");
+        }
+        if (r == kNone)
+            throw std::runtime_error("inconsistent cut: original vertex " + std::to_string(l) + " has no visible ancestor");
+        rep[l] = r;
+    }
+    // visible collapse points must own their subtree
+    for (uint32_t v : visible_list_)
+        if (!is_leaf(v))
+            for (uint32_t c : nodes_[v].child)
+                if (nodes_[c].parent != v)
+                    throw std::runtime_error("inconsistent forest: visible node " + std::to_string(v) +
+                                             " does not own its child " + std::to_string(c));
+    const size_t nt = orig_.triangles.size();
+    cur_.resize(nt);
+    alive_.assign(nt, 0);
+    face_count_ = 0;
+    std::vector<uint32_t> count(nn, 0);
+    for (size_t t = 0; t < nt; ++t) {
+        const Triangle& o = orig_.triangles[t];
+        cur_[t] = {rep[o[0]], rep[o[1]], rep[o[2]]};
+        if (cur_[t][0] != cur_[t][1] && cur_[t][1] != cur_[t][2] && cur_[t][0] != cur_[t][2]) {
+            alive_[t] = 1;
+            ++face_count_;
+            for (uint32_t c : cur_[t]) ++count[c];
+        }
+    }
+    pool_.clear();
+    free_blocks_.clear();
+    carrying_count_ = 0;
+    for (uint32_t v : visible_list_)
+        if (count[v]) {
+            const uint32_t cap = 4u << size_class(count[v]);
+            stars_[v] = {pool_alloc(cap), 0, cap};
+            ++carrying_count_;
+        }
+    for (size_t t = 0; t < nt; ++t)
+        if (alive_[t])
+            for (uint32_t c : cur_[t]) pool_[stars_[c].off + stars_[c].size++] = uint32_t(t);
+    for (uint32_t v = 0; v < nn; ++v)
+        if (!visible_[v] && count[v]) throw std::runtime_error("inconsistent cut");
+}
+
+void ProgressiveMesh::build_grid() {
+    const size_t n = orig_.positions.size();
+    double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
+    for (const Vec3& p : orig_.positions) {
+        x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
+    }
+    if (n == 0) x0 = y0 = 0, x1 = y1 = 1;
+    const double w = std::max(x1 - x0, 0.0), h = std::max(y1 - y0, 0.0);
+    // about two vertices per cell, at most 4096 cells a side
+    double cell = std::sqrt(std::max(w * h, 1e-300) * 2.0 / double(std::max<size_t>(n, 1)));
+    cell = std::max({cell, w / 4096.0, h / 4096.0, 1e-300});
+    if (!(cell > 0) || !std::isfinite(cell)) cell = 1;
+    grid_x0_ = x0;
+    grid_y0_ = y0;
+    grid_inv_ = 1.0 / cell;
+    grid_nx_ = uint32_t(std::min(4096.0, std::floor(w * grid_inv_))) + 1;
+    grid_ny_ = uint32_t(std::min(4096.0, std::floor(h * grid_inv_))) + 1;
+    cell_off_.assign(size_t(grid_nx_) * grid_ny_ + 1, 0);
+    auto cell_of = [&](const Vec3& p) {
+        const uint32_t i = std::min(grid_nx_ - 1, uint32_t(std::max(0.0, (p.x - grid_x0_) * grid_inv_)));
+        const uint32_t j = std::min(grid_ny_ - 1, uint32_t(std::max(0.0, (p.y - grid_y0_) * grid_inv_)));
+        return size_t(j) * grid_nx_ + i;
+    };
+    for (const Vec3& p : orig_.positions) ++cell_off_[cell_of(p) + 1];
+    for (size_t c = 1; c < cell_off_.size(); ++c) cell_off_[c] += cell_off_[c - 1];
+    cell_leaves_.resize(n);
+    std::vector<uint32_t> fill(cell_off_.begin(), cell_off_.end() - 1);
+    for (uint32_t v = 0; v < n; ++v) cell_leaves_[fill[cell_of(orig_.positions[v])]++] = v;
+}
+
+// ---------------------------------------------------------------- star pool
+
+uint32_t ProgressiveMesh::pool_alloc(uint32_t cap) {
+    const uint32_t k = size_class(cap);
+    if (free_blocks_.size() <= k) free_blocks_.resize(k + 1);
+    if (!free_blocks_[k].empty()) {
+        const uint32_t off = free_blocks_[k].back();
+        free_blocks_[k].pop_back();
+        return off;
+    }
+    const size_t off = pool_.size();
+    if (off + (4u << k) >= size_t(kNone)) throw std::length_error("progressive mesh: star pool overflow");
+    pool_.resize(off + (4u << k));
+    return uint32_t(off);
+}
+
+void ProgressiveMesh::pool_free(uint32_t off, uint32_t cap) {
+    if (cap == 0) return;
+    const uint32_t k = size_class(cap);
+    if (free_blocks_.size() <= k) free_blocks_.resize(k + 1);
+    free_blocks_[k].push_back(off);
+}
+
+void ProgressiveMesh::star_set(uint32_t v, uint32_t off, uint32_t size, uint32_t cap) {
+    pool_free(stars_[v].off, stars_[v].cap);
+    stars_[v] = {off, size, cap};
+}
+
+void ProgressiveMesh::star_push(uint32_t v, uint32_t t) {
+    StarRef& r = stars_[v];
+    if (r.size == r.cap) {
+        const uint32_t cap = std::max(4u, r.cap * 2);
+        const uint32_t off = pool_alloc(cap);  // may move pool_
+        std::copy_n(pool_.begin() + stars_[v].off, stars_[v].size, pool_.begin() + off);
+        pool_free(stars_[v].off, stars_[v].cap);
+        stars_[v].off = off;
+        stars_[v].cap = cap;
+    }
+    pool_[stars_[v].off + stars_[v].size++] = t;
+}
+
+void ProgressiveMesh::star_remove(uint32_t v, uint32_t t) {
+    StarRef& r = stars_[v];
+    uint32_t* s = pool_.data() + r.off;
+    for (uint32_t i = 0; i < r.size; ++i)
+        if (s[i] == t) {
+            s[i] = s[--r.size];
+            return;
+        }
+}
+
+void ProgressiveMesh::set_visible(uint32_t v, bool on) {
+    if (bool(visible_[v]) == on) return;
+    visible_[v] = on;
+    if (on) {
+        vis_pos_[v] = uint32_t(visible_list_.size());
+        visible_list_.push_back(v);
+    } else {
+        const uint32_t i = vis_pos_[v], last = visible_list_.back();
+        visible_list_[i] = last;
+        vis_pos_[last] = i;
+        visible_list_.pop_back();
+        vis_pos_[v] = kNone;
+    }
+}
+
+// ---------------------------------------------------------------- queries
+
+void ProgressiveMesh::star(uint32_t v, std::vector<uint32_t>& triangles) const {
+    const auto s = star(v);
+    triangles.assign(s.begin(), s.end());
+}
+
+void ProgressiveMesh::neighbours(uint32_t v, std::vector<uint32_t>& out) const {
+    out.clear();
+    if (v >= nodes_.size() || !visible_[v]) return;
+    ensure_scratch(nodes_.size() + 1);
+    const uint32_t s = next_stamp();
+    for (uint32_t t : star(v))
+        for (uint32_t c : cur_[t])
+            if (c != v && mark_f_[c] != s) {
+                mark_f_[c] = s;
+                out.push_back(c);
+            }
+}
+
+bool ProgressiveMesh::is_boundary(uint32_t v) const {
+    if (v >= nodes_.size() || !visible_[v]) return false;
+    ensure_scratch(nodes_.size() + 1);
+    const uint32_t s = next_stamp();
+    // each directed edge v->x and x->v appears once; an edge is on the border when only one does
+    for (uint32_t t : star(v)) {
+        const int i = corner_index(cur_[t], v);
+        const uint32_t x = cur_[t][(i + 1) % 3], y = cur_[t][(i + 2) % 3];
+        for (uint32_t c : {x, y})
+            if (mark_f_[c] != s) mark_f_[c] = s, cnt_a_[c] = 0;
+        cnt_a_[x]++;
+        cnt_a_[y]++;
+    }
+    for (uint32_t t : star(v))
+        for (uint32_t c : cur_[t])
+            if (c != v && cnt_a_[c] == 1) return true;
+    return false;
+}
+
+bool ProgressiveMesh::is_boundary_edge(uint32_t a, uint32_t b) const {
+    if (a >= nodes_.size() || !visible_[a]) return false;
+    int n = 0;
+    for (uint32_t t : star(a)) n += corner_index(cur_[t], b) >= 0;
+    return n == 1;
+}
+
+uint32_t ProgressiveMesh::representative(uint32_t leaf) const {
+    uint32_t x = leaf;
+    while (x != kNone && !visible_[x]) x = nodes_[x].parent;
+    return x;
+}
+
+Mesh ProgressiveMesh::current_mesh(std::vector<uint32_t>* visible_out) const {
+    Mesh m;
+    std::vector<uint32_t> index(nodes_.size(), kNone);
+    if (visible_out) visible_out->clear();
+    for (uint32_t v = 0; v < nodes_.size(); ++v)
+        if (visible_[v] && stars_[v].size) {
+            index[v] = uint32_t(m.positions.size());
+            m.positions.push_back(position(v));
+            if (visible_out) visible_out->push_back(v);
+        }
+    m.triangles.reserve(face_count_);
+    for (size_t t = 0; t < cur_.size(); ++t)
+        if (alive_[t]) m.triangles.push_back({index[cur_[t][0]], index[cur_[t][1]], index[cur_[t][2]]});
+    return m;
+}
+
+// ---------------------------------------------------------------- legality
+
+// Geometry of one new or changed triangle: terrain = strictly counter-clockwise in xy; general =
+// non-degenerate and its normal not turned by 90 degrees or more against `before` (the triangle's
+// corners before the operation) or, without `before`, against the original triangle t.
+bool ProgressiveMesh::triangle_ok(uint32_t t, const std::array<uint32_t, 3>& after,
+                                  const std::array<uint32_t, 3>* before) const {
+    const Vec3 a = pos_of(after[0]), b = pos_of(after[1]), c = pos_of(after[2]);
+    const Triangle& o = orig_.triangles[t];
+    const bool original_shape = leaf_of(after[0]) == o[0] && leaf_of(after[1]) == o[1] && leaf_of(after[2]) == o[2];
+    if (kind_ == SurfaceKind::terrain) {
+        const double a2 = signed_area2_xy(a, b, c);
+        return original_shape ? a2 > 0 : a2 > kAreaEps * max_edge2_xy(a, b, c);
+    }
+    const Vec3 n = cross(b - a, c - a);
+    const double n2 = dot(n, n);
+    if (original_shape) return n2 > 0;
+    const double l2 = max_edge2(a, b, c);
+    if (!(n2 > kAreaEps * kAreaEps * l2 * l2)) return false;
+    Vec3 nb;
+    if (before) {
+        const Vec3 pa = pos_of((*before)[0]), pb = pos_of((*before)[1]), pc = pos_of((*before)[2]);
+        nb = cross(pb - pa, pc - pa);
+    } else {
+        const Vec3 pa = orig_.positions[o[0]], pb = orig_.positions[o[1]], pc = orig_.positions[o[2]];
+        nb = cross(pb - pa, pc - pa);
+    }
+    return dot(n, nb) > 0;
+}
+
+// Edge-manifold and duplicate test around `centre` over the scratch triangles that contain it:
+// each directed edge centre->x and x->centre at most once, and the two triangles on an edge
+// centre-x must not share their third corner (that would be the same face twice). links =
+// (#neighbours - #triangles): 0 for a closed fan, 1 for one open fan, more for a split fan.
+const char* ProgressiveMesh::check_fan(uint32_t centre, int& links) const {
+    const uint32_t s = next_stamp();
+    int nverts = 0, ntris = 0;
+    const char* why = nullptr;
+    for (const ScratchTri& st : scratch_) {
+        const int i = corner_index(st.c, centre);
+        if (i < 0) continue;
+        ++ntris;
+        const uint32_t x = st.c[(i + 1) % 3], y = st.c[(i + 2) % 3];
+        for (uint32_t v : {x, y})
+            if (mark_f_[v] != s) {
+                mark_f_[v] = s;
+                out_third_[v] = in_third_[v] = kNone;
+                ++nverts;
+            }
+        if (out_third_[x] != kNone || in_third_[y] != kNone) why = "non-manifold edge";
+        out_third_[x] = y;
+        in_third_[y] = x;
+    }
+    if (!why)
+        for (const ScratchTri& st : scratch_) {
+            const int i = corner_index(st.c, centre);
+            if (i < 0) continue;
+            const uint32_t x = st.c[(i + 1) % 3];
+            if (out_third_[x] != kNone && out_third_[x] == in_third_[x]) {
+                why = "duplicate face";
+                break;
+            }
+        }
+    links = nverts - ntris;
+    return why;
+}
+
+const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t reuse, bool geometry) const {
+    const size_t nn = nodes_.size();
+    if (from >= nn || to >= nn) return "no such node";
+    if (from == to) return "same node";
+    if (!visible_[from] || !visible_[to]) return "not visible";
+    const auto sf = star(from), st = star(to);
+    if (sf.empty() || st.empty()) return "isolated vertex";
+    ensure_scratch(nn + 1);
+    // one-ring of `from` with the number of triangles on each edge from-x
+    const uint32_t sa = next_stamp();
+    nbr_a_.clear();
+    for (uint32_t t : sf)
+        for (uint32_t c : cur_[t])
+            if (c != from) {
+                if (mark_a_[c] != sa) mark_a_[c] = sa, cnt_a_[c] = 0, nbr_a_.push_back(c);
+                if (cnt_a_[c] < 255) ++cnt_a_[c];
+            }
+    if (mark_a_[to] != sa) return "not adjacent";
+    const int ne = cnt_a_[to];
+    if (ne > 2) return "non-manifold edge";
+    int k = 0;
+    for (uint32_t t : sf) {
+        const int i = corner_index(cur_[t], to);
+        if (i < 0) continue;
+        e_tris_[k] = t;
+        const auto& c = cur_[t];
+        e_third_[k] = c[0] != from && c[0] != to ? c[0] : c[1] != from && c[1] != to ? c[1] : c[2];
+        ++k;
+    }
+    if (ne == 1) e_tris_[1] = e_third_[1] = kNone;
+    if (ne == 2 && e_third_[0] == e_third_[1]) return "non-manifold edge";
+    // link condition: the common neighbours of from and to are exactly the edge's third corners
+    const uint32_t sb = next_stamp();
+    nbr_b_.clear();
+    int common = 0;
+    for (uint32_t t : st)
+        for (uint32_t c : cur_[t])
+            if (c != to) {
+                if (mark_b_[c] != sb) {
+                    mark_b_[c] = sb, cnt_b_[c] = 0, nbr_b_.push_back(c);
+                    if (c != from && mark_a_[c] == sa) ++common;
+                }
+                if (cnt_b_[c] < 255) ++cnt_b_[c];
+            }
+    if (common != ne) return "link condition";
+    bool from_border = false, to_border = false;
+    uint32_t border_nb[3] = {kNone, kNone, kNone};
+    int nborder = 0;
+    for (uint32_t x : nbr_a_)
+        if (cnt_a_[x] == 1) {
+            from_border = true;
+            if (nborder < 3) border_nb[nborder] = x;
+            ++nborder;
+        }
+    for (uint32_t x : nbr_b_) to_border |= cnt_b_[x] == 1;
+    if (ne == 2 && from_border && to_border) return "interior edge between border vertices (would pinch)";
+    if (geometry && kind_ == SurfaceKind::terrain && from_border) {
+        if (ne != 1) return "border vertex would leave the border";
+        if (nborder != 2) return "non-manifold border vertex";
+        const uint32_t w = border_nb[0] == to ? border_nb[1] : border_nb[0];
+        const Vec3 p = position(from), u = position(to) - p, v = position(w) - p;
+        const double cr = u.x * v.y - u.y * v.x;
+        const double l = u.x * u.x + u.y * u.y + v.x * v.x + v.y * v.y;
+        if (!(std::abs(cr) <= kCollinearEps * l) || !(u.x * v.x + u.y * v.y < 0))
+            return "border vertex not on a straight border";
+    }
+    if (reuse != kNone) {
+        const auto& sd = nodes_[reuse].side;
+        const bool same = (sd[0] == e_tris_[0] && sd[1] == e_tris_[1]) || (sd[0] == e_tris_[1] && sd[1] == e_tris_[0]);
+        if (!same) return "the edge's triangles are not the node's side triangles";
+    }
+    for (int j = 0; j < ne; ++j)
+        if (star(e_third_[j]).size() <= 1) return "would isolate a vertex";
+    if (sf.size() + st.size() == size_t(2 * ne)) return "would remove a component";
+
+    const uint32_t q = reuse != kNone ? reuse : uint32_t(nn);
+    q_id_ = q;
+    q_leaf_ = nodes_[to].position_leaf;
+    scratch_.clear();
+    const char* why = nullptr;
+    for (uint32_t t : sf) {
+        if (t == e_tris_[0] || t == e_tris_[1]) continue;
+        ScratchTri s{t, cur_[t], 0};
+        s.c[corner_index(s.c, from)] = q;
+        scratch_.push_back(s);
+    }
+    for (uint32_t t : st) {
+        if (t == e_tris_[0] || t == e_tris_[1]) continue;
+        ScratchTri s{t, cur_[t], 1};
+        s.c[corner_index(s.c, to)] = q;
+        scratch_.push_back(s);
+    }
+    int links = 0;
+    why = check_fan(q, links);
+    if (!why && links > 1) why = "non-manifold vertex";
+    if (!why && geometry)
+        for (const ScratchTri& s : scratch_)
+            if (s.kind == 0 && !triangle_ok(s.t, s.c, &cur_[s.t])) {
+                why = "flips triangle";
+                break;
+            }
+    q_id_ = kNone;
+    return why;
+}
+
+// Walks up from `leaf` to the child of p whose subtree holds it (kNone if p is not an ancestor).
+uint32_t ProgressiveMesh::down_to_child(uint32_t leaf, uint32_t p) const {
+    uint32_t x = leaf;
+    while (x != kNone && nodes_[x].parent != p) x = nodes_[x].parent;
+    return x;
+}
+
+const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blockers, bool geometry) const {
+    if (p >= nodes_.size()) return "no such node";
+    if (!visible_[p]) return "not visible";
+    if (is_leaf(p)) return "leaf";
+    const uint32_t a = nodes_[p].child[0], b = nodes_[p].child[1];
+    if (nodes_[a].parent != p || nodes_[b].parent != p) return "children belong to another node";
+    ensure_scratch(nodes_.size() + 1);
+    q_id_ = kNone;
+    scratch_.clear();
+    auto add_blockers = [&](const std::array<uint32_t, 3>& c) {
+        if (blockers)
+            for (uint32_t x : c)
+                if (x != a && x != b && !is_leaf(x)) blockers->push_back(x);
+    };
+    // the star of p: each corner p goes to the child whose subtree holds the original corner
+    for (uint32_t t : star(p)) {
+        ScratchTri s{t, cur_[t], 0};
+        const int i = corner_index(s.c, p);
+        const uint32_t c = down_to_child(orig_.triangles[t][i], p);
+        if (c != a && c != b) return "broken collapse tree";
+        s.c[i] = c;
+        scratch_.push_back(s);
+    }
+    // the side triangles revive, their third corner traced up to the cut (paper III.B, case (1))
+    uint32_t rel[2] = {kNone, kNone};
+    int nside = 0;
+    for (uint32_t sd : nodes_[p].side) {
+        if (sd == kNone) continue;
+        if (alive_[sd]) return "side triangle already alive";
+        ScratchTri s{sd, {}, 2};
+        int na = 0, nb = 0;
+        uint32_t r = kNone;
+        for (int i = 0; i < 3; ++i) {
+            uint32_t x = orig_.triangles[sd][i];
+            while (nodes_[x].parent != p && !visible_[x]) x = nodes_[x].parent;
+            s.c[i] = x;
+            if (x == a) ++na;
+            else if (x == b) ++nb;
+            else r = x;
+        }
+        if (na != 1 || nb != 1) return "relevant vertex inside the split";
+        rel[nside++] = r;
+        scratch_.push_back(s);
+    }
+    if (nside == 0) return "no side triangle";
+    if (nside == 2 && rel[0] == rel[1]) {
+        if (blockers && !is_leaf(rel[0])) blockers->push_back(rel[0]);
+        return "relevant vertices coincide";
+    }
+    const char* why = nullptr;
+    for (const ScratchTri& s : scratch_) {
+        if (!geometry) break;
+        const bool ok = s.kind == 2 ? triangle_ok(s.t, s.c, nullptr) : triangle_ok(s.t, s.c, &cur_[s.t]);
+        if (!ok) {
+            why = "flips triangle";
+            if (!blockers) break;
+            add_blockers(s.c);
+        }
+    }
+    if (why) return why;
+    // links of p before: #neighbours - #triangles
+    const uint32_t sp = next_stamp();
+    int np = 0;
+    for (uint32_t t : star(p))
+        for (uint32_t c : cur_[t])
+            if (c != p && mark_a_[c] != sp) mark_a_[c] = sp, ++np;
+    const int links_p = np - int(star(p).size());
+    int la = 0, lb = 0;
+    why = check_fan(a, la);
+    if (!why) why = check_fan(b, lb);
+    if (!why && (la < 0 || lb < 0 || la > 1 || lb > 1 || la + lb != links_p + (nside == 1 ? 1 : 0)))
+        why = "split would not be a manifold fan";
+    if (why && blockers)
+        for (const ScratchTri& s : scratch_) add_blockers(s.c);
+    return why;
+}
+
+std::string ProgressiveMesh::why_not_collapse(uint32_t from, uint32_t to) const {
+    const char* why = check_collapse(from, to, kNone, true);
+    return why ? why : "";
+}
+
+std::string ProgressiveMesh::why_not_expand(uint32_t node) const {
+    const char* why = check_expand(node, nullptr, true);
+    return why ? why : "";
+}
+
+std::string ProgressiveMesh::why_not_recollapse(uint32_t p) const {
+    if (p >= nodes_.size()) return "no such node";
+    if (is_leaf(p)) return "leaf";
+    if (visible_[p]) return "visible";
+    const uint32_t a = nodes_[p].child[0], b = nodes_[p].child[1];
+    if (nodes_[a].parent != p || nodes_[b].parent != p) return "children belong to another node";
+    const char* why = check_collapse(a, b, p, true);
+    return why ? why : "";
+}
+
+// ---------------------------------------------------------------- operations
+
+void ProgressiveMesh::apply_collapse(uint32_t from, uint32_t to, uint32_t q) {
+    if (q == nodes_.size()) {
+        nodes_.emplace_back();
+        grow_node_arrays(nodes_.size() + 1);
+    }
+    CollapseNode& nq = nodes_[q];
+    nq.child = {from, to};
+    nq.position_leaf = nodes_[to].position_leaf;
+    nq.side = e_tris_;
+    nq.leaf_box = box_union(nodes_[from].leaf_box, nodes_[to].leaf_box);
+    nq.error = 0;
+    err_valid_[q] = 0;
+    forced_[q] = 0;
+    for (int j = 0; j < 2; ++j) {
+        const uint32_t t = e_tris_[j];
+        if (t == kNone) continue;
+        alive_[t] = 0;
+        --face_count_;
+        star_remove(e_third_[j], t);
+        err_valid_[e_third_[j]] = 0;
+    }
+    const uint32_t n = uint32_t(scratch_.size());
+    const uint32_t cap = 4u << size_class(n);
+    const uint32_t off = pool_alloc(cap);
+    uint32_t* dst = pool_.data() + off;
+    for (uint32_t i = 0; i < n; ++i) {
+        const ScratchTri& s = scratch_[i];
+        cur_[s.t] = s.c;
+        dst[i] = s.t;
+        for (uint32_t c : s.c) err_valid_[c] = 0;
+    }
+    star_set(from, 0, 0, 0);
+    star_set(to, 0, 0, 0);
+    stars_[q] = {off, n, cap};
+    nodes_[from].parent = q;
+    nodes_[to].parent = q;
+    set_visible(from, false);
+    set_visible(to, false);
+    set_visible(q, true);
+    --carrying_count_;
+    ++collapse_ops_;
+}
+
+void ProgressiveMesh::apply_expand(uint32_t p) {
+    const uint32_t a = nodes_[p].child[0], b = nodes_[p].child[1];
+    uint32_t na = 0, nb = 0;
+    for (const ScratchTri& s : scratch_) {
+        na += corner_index(s.c, a) >= 0;
+        nb += corner_index(s.c, b) >= 0;
+    }
+    const uint32_t capa = 4u << size_class(na), capb = 4u << size_class(nb);
+    const uint32_t offa = pool_alloc(capa), offb = pool_alloc(capb);
+    star_set(p, 0, 0, 0);
+    stars_[a] = {offa, 0, capa};
+    stars_[b] = {offb, 0, capb};
+    for (const ScratchTri& s : scratch_) {
+        cur_[s.t] = s.c;
+        for (uint32_t c : s.c) {
+            err_valid_[c] = 0;
+            if (c == a) pool_[stars_[a].off + stars_[a].size++] = s.t;
+            else if (c == b) pool_[stars_[b].off + stars_[b].size++] = s.t;
+            else if (s.kind == 2) star_push(c, s.t);
+        }
+        if (s.kind == 2) {
+            alive_[s.t] = 1;
+            ++face_count_;
+        }
+    }
+    set_visible(p, false);
+    set_visible(a, true);
+    set_visible(b, true);
+    err_valid_[p] = 0;
+    ++carrying_count_;
+    ++expand_ops_;
+}
+
+uint32_t ProgressiveMesh::collapse(uint32_t from, uint32_t to) {
+    if (check_collapse(from, to, kNone, true)) return kNone;
+    const uint32_t q = uint32_t(nodes_.size());
+    apply_collapse(from, to, q);
+    return q;
+}
+
+bool ProgressiveMesh::recollapse(uint32_t p) {
+    if (!why_not_recollapse(p).empty()) return false;
+    apply_collapse(nodes_[p].child[0], nodes_[p].child[1], p);
+    return true;
+}
+
+bool ProgressiveMesh::expand(uint32_t node) {
+    if (check_expand(node, nullptr, true)) return false;
+    apply_expand(node);
+    return true;
+}
+
+bool ProgressiveMesh::force_expand(uint32_t node) {
+    if (!check_expand(node, nullptr, true)) {
+        apply_expand(node);
+        return true;
+    }
+    if (node >= nodes_.size() || !visible_[node] || is_leaf(node)) return false;
+    return expand_transaction(node);
+}
+
+// Hoppe's force_vsplit, made transactional: expand `node` with the topological checks only, then
+// keep expanding (a) the blockers named by a topological refusal and (b) the collapse points on
+// every triangle that is geometrically bad (flipped, degenerate) until no bad triangle is left.
+// Intermediate states may be geometrically invalid, but only the final state is ever observed:
+// when the work bound is hit or no progress is possible the expansions are undone (re-collapsed
+// in reverse order under the same ids). This always makes progress: a triangle whose corners are
+// all original vertices is an original triangle and is valid.
+bool ProgressiveMesh::expand_transaction(uint32_t node) {
+    if (tx_flag_.size() < cur_.size()) {
+        tx_flag_.resize(cur_.size(), 0);
+        tx_start_.resize(cur_.size());
+    }
+    std::vector<uint32_t> stack{node}, log, blockers, touched;
+    size_t budget = kTxBudget, nbad = 0;
+    bool ok = true;
+    for (;;) {
+        while (ok && !stack.empty()) {
+            const uint32_t x = stack.back();
+            if (!visible_[x] || is_leaf(x)) {
+                stack.pop_back();
+                continue;
+            }
+            if (budget-- == 0 || stack.size() > kTxBudget) {
+                ok = false;
+                break;
+            }
+            blockers.clear();
+            if (check_expand(x, &blockers, false)) {
+                size_t pushed = 0;
+                for (uint32_t b : blockers)
+                    if (b != x && visible_[b] && !is_leaf(b)) stack.push_back(b), ++pushed;
+                if (!pushed) ok = false;
+                continue;
+            }
+            for (const ScratchTri& st : scratch_)
+                if (!(tx_flag_[st.t] & 1)) {
+                    tx_flag_[st.t] = st.kind == 2 ? 1 | 4 : 1;  // 4: compare with the original triangle
+                    tx_start_[st.t] = cur_[st.t];
+                    touched.push_back(st.t);
+                }
+            apply_expand(x);  // leaves scratch_ as it was
+            log.push_back(x);
+            stack.pop_back();
+            for (const ScratchTri& st : scratch_) {
+                const uint8_t f = tx_flag_[st.t];
+                const bool good = triangle_ok(st.t, st.c, (f & 4) ? nullptr : &tx_start_[st.t]);
+                if (good && (f & 2)) tx_flag_[st.t] &= uint8_t(~2), --nbad;
+                if (!good && !(f & 2)) tx_flag_[st.t] |= 2, ++nbad;
+            }
+        }
+        if (!ok || nbad == 0) break;
+        for (uint32_t t : touched)
+            if (tx_flag_[t] & 2)
+                for (uint32_t c : cur_[t])
+                    if (!is_leaf(c)) stack.push_back(c);
+        if (stack.empty()) {
+            ok = false;
+            break;
+        }
+    }
+    if (!ok) {
+        for (auto it = log.rbegin(); it != log.rend(); ++it) {
+            const uint32_t p = *it;
+            if (check_collapse(nodes_[p].child[0], nodes_[p].child[1], p, false))
+                throw std::logic_error("progressive mesh: cannot undo an expansion");
+            apply_collapse(nodes_[p].child[0], nodes_[p].child[1], p);
+        }
+    } else {
+        for (uint32_t x : log)
+            if (x != node) forced_[x] = 1;
+    }
+    for (uint32_t t : touched) tx_flag_[t] = 0;
+    return ok;
+}
+
+// ---------------------------------------------------------------- collapse error ET(v)
+
+double ProgressiveMesh::collapse_error(uint32_t v) {
+    if (v >= nodes_.size() || is_leaf(v)) return 0;
+    if (err_valid_[v]) return nodes_[v].error;
+    const double e = compute_error(v);
+    nodes_[v].error = float(e);
+    err_valid_[v] = 1;
+    return e;
+}
+
+double ProgressiveMesh::compute_error(uint32_t v) {
+    const auto st = star(v);
+    if (st.empty()) return 0;
+    tmp2_.assign(st.begin(), st.end());
+    tmp_.clear();
+    tmp_.push_back(v);
+    double err = 0;
+    while (!tmp_.empty()) {
+        const uint32_t x = tmp_.back();
+        tmp_.pop_back();
+        if (!is_leaf(x)) {  // descend only along owned children (the tree below the cut)
+            for (uint32_t c : nodes_[x].child)
+                if (nodes_[c].parent == x) tmp_.push_back(c);
+            continue;
+        }
+        const Vec3 p = orig_.positions[x];
+        if (kind_ == SurfaceKind::terrain) {
+            double best_in = -INFINITY, dz = 0;
+            for (uint32_t t : tmp2_) {
+                const Vec3 a = position(cur_[t][0]), b = position(cur_[t][1]), c = position(cur_[t][2]);
+                const double area = signed_area2_xy(a, b, c);
+                if (!(area > 0)) continue;
+                const double l0 = signed_area2_xy(b, c, p) / area, l1 = signed_area2_xy(c, a, p) / area;
+                const double l2 = 1 - l0 - l1;
+                const double inside = std::min({l0, l1, l2});  // >= 0 inside; the least negative is nearest
+                if (inside > best_in) {
+                    best_in = inside;
+                    dz = std::abs(l0 * a.z + l1 * b.z + l2 * c.z - p.z);
+                }
+                if (inside >= 0) break;
+            }
+            err = std::max(err, dz);
+        } else {
+            double d = INFINITY;
+            for (uint32_t t : tmp2_)
+                d = std::min(d, point_triangle_distance(p, position(cur_[t][0]), position(cur_[t][1]), position(cur_[t][2])));
+            err = std::max(err, d);
+        }
+    }
+    return err;
+}
+
+// ---------------------------------------------------------------- selective refinement
+
+// Visible nodes (distinct) that represent the leaves in the grid cells of `region` grown by a cell.
+void ProgressiveMesh::collect_region(const XYBox& region, std::vector<uint32_t>& out) {
+    out.clear();
+    auto ci = [&](double x) {
+        return int64_t(std::floor((x - grid_x0_) * grid_inv_));
+    };
+    const int64_t i0 = std::max<int64_t>(0, ci(region.min_x) - 1), i1 = std::min<int64_t>(grid_nx_ - 1, ci(region.max_x) + 1);
+    const int64_t j0 = std::max<int64_t>(0, int64_t(std::floor((region.min_y - grid_y0_) * grid_inv_)) - 1);
+    const int64_t j1 = std::min<int64_t>(grid_ny_ - 1, int64_t(std::floor((region.max_y - grid_y0_) * grid_inv_)) + 1);
+    if (i0 > i1 || j0 > j1) return;
+    ensure_scratch(nodes_.size() + 1);
+    const uint32_t s = next_stamp();
+    for (int64_t j = j0; j <= j1; ++j)
+        for (int64_t i = i0; i <= i1; ++i) {
+            const size_t c = size_t(j) * grid_nx_ + size_t(i);
+            for (uint32_t k = cell_off_[c]; k < cell_off_[c + 1]; ++k) {
+                const uint32_t r = representative(cell_leaves_[k]);
+                if (r != kNone && mark_b_[r] != s) {
+                    mark_b_[r] = s;
+                    out.push_back(r);
+                }
+            }
+        }
+}
+
+size_t ProgressiveMesh::refine(const XYBox& region, double max_error) {
+    const size_t start = expand_ops_;
+    std::vector<uint32_t> work;
+    for (int pass = 0; pass < 64; ++pass) {
+        const size_t before = expand_ops_;
+        collect_region(region, work);
+        while (!work.empty()) {
+            const uint32_t v = work.back();
+            work.pop_back();
+            if (!visible_[v] || is_leaf(v) || !nodes_[v].leaf_box.intersects(region)) continue;
+            if (max_error > 0 && collapse_error(v) <= max_error) continue;
+            if (force_expand(v)) {
+                work.push_back(nodes_[v].child[0]);
+                work.push_back(nodes_[v].child[1]);
+            }
+        }
+        if (expand_ops_ == before) break;
+    }
+    return expand_ops_ - start;
+}
+
+size_t ProgressiveMesh::coarsen(const XYBox& region, double max_error) {
+    size_t ops = 0;
+    std::vector<uint32_t> vis, work, nb;
+    const double limit = std::max(max_error, 0.0);
+    auto candidate = [&](uint32_t p) {
+        if (p == kNone || p >= nodes_.size() || visible_[p] || is_leaf(p)) return false;
+        const uint32_t a = nodes_[p].child[0], b = nodes_[p].child[1];
+        return visible_[a] && visible_[b] && nodes_[a].parent == p && nodes_[b].parent == p;
+    };
+    for (int pass = 0; pass < 64; ++pass) {
+        size_t pass_ops = 0;
+        collect_region(region, vis);
+        work.clear();
+        for (uint32_t v : vis) {
+            const uint32_t p = nodes_[v].parent;
+            if (candidate(p) && nodes_[p].leaf_box.intersects(region)) work.push_back(p);
+        }
+        std::sort(work.begin(), work.end());
+        work.erase(std::unique(work.begin(), work.end()), work.end());
+        while (!work.empty()) {
+            const uint32_t p = work.back();
+            work.pop_back();
+            if (!candidate(p) || !recollapse(p)) continue;
+            if (collapse_error(p) > limit && expand(p)) continue;
+            ++pass_ops;
+            const bool was_forced = forced_[p];
+            forced_[p] = 0;
+            (void)was_forced;
+            if (candidate(nodes_[p].parent)) work.push_back(nodes_[p].parent);
+            // neighbours that refinement opened up only to make room (force_expand) close again
+            neighbours(p, nb);
+            for (uint32_t y : nb) {
+                const uint32_t py = nodes_[y].parent;
+                if (candidate(py) && forced_[py]) work.push_back(py);
+            }
+        }
+        ops += pass_ops;
+        if (pass_ops == 0) break;
+    }
+    return ops;
+}
+
+// ---------------------------------------------------------------- persistence
+
+namespace {
+
+constexpr char kMagic[4] = {'T', 'L', 'P', 'M'};
+constexpr uint32_t kVersion = 1;
+constexpr size_t kHeader = 4 + 4 + 4 + 4 + 4 + 4;  // magic, version, kind, #vertices, #triangles, #nodes
+constexpr size_t kNodeBytes = 4 * 6 + 4 + 8 * 4;
+
+struct Writer {
+    std::vector<unsigned char> buf;
+    template <class T>
+    void put(T v) {
+        unsigned char b[sizeof(T)];
+        std::memcpy(b, &v, sizeof(T));
+        buf.insert(buf.end(), b, b + sizeof(T));
+    }
+};
+
+struct Reader {
+    const unsigned char* p;
+    size_t left;
+    template <class T>
+    T get() {
+        if (left < sizeof(T)) throw std::runtime_error("truncated progressive mesh file");
+        T v;
+        std::memcpy(&v, p, sizeof(T));
+        p += sizeof(T);
+        left -= sizeof(T);
+        return v;
+    }
+};
+
+}  // namespace
+
+void ProgressiveMesh::save(const std::string& path) const {
+    Writer w;
+    w.buf.reserve(kHeader + orig_.positions.size() * 24 + orig_.triangles.size() * 12 + nodes_.size() * (kNodeBytes + 1) + 4);
+    w.buf.insert(w.buf.end(), kMagic, kMagic + 4);
+    w.put<uint32_t>(kVersion);
+    w.put<uint32_t>(uint32_t(kind_));
+    w.put<uint32_t>(uint32_t(orig_.positions.size()));
+    w.put<uint32_t>(uint32_t(orig_.triangles.size()));
+    w.put<uint32_t>(uint32_t(nodes_.size()));
+    for (const Vec3& p : orig_.positions) w.put(p.x), w.put(p.y), w.put(p.z);
+    for (const Triangle& t : orig_.triangles) w.put(t[0]), w.put(t[1]), w.put(t[2]);
+    for (const CollapseNode& n : nodes_) {
+        w.put(n.parent), w.put(n.child[0]), w.put(n.child[1]), w.put(n.position_leaf);
+        w.put(n.side[0]), w.put(n.side[1]), w.put(n.error);
+        w.put(n.leaf_box.min_x), w.put(n.leaf_box.min_y), w.put(n.leaf_box.max_x), w.put(n.leaf_box.max_y);
+    }
+    for (size_t v = 0; v < nodes_.size(); ++v) w.buf.push_back(visible_[v] ? 1 : 0);
+    const uint32_t crc = uint32_t(crc32(0L, w.buf.data(), uInt(w.buf.size())));
+    w.put(crc);
+    std::ofstream f(path, std::ios::binary | std::ios::trunc);
+    if (!f) throw std::runtime_error("cannot write progressive mesh file " + path);
+    f.write(reinterpret_cast<const char*>(w.buf.data()), std::streamsize(w.buf.size()));
+    if (!f) throw std::runtime_error("error writing progressive mesh file " + path);
+}
+
+ProgressiveMesh ProgressiveMesh::load(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    if (!f) throw std::runtime_error("cannot open progressive mesh file " + path);
+    std::vector<unsigned char> buf((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    const std::string where = path + ": ";
+    if (buf.size() < 4 || std::memcmp(buf.data(), kMagic, 4) != 0)
+        throw std::runtime_error(where + (buf.size() < 4 ? "truncated progressive mesh file" : "not a progressive mesh file (bad magic)"));
+    Reader r{buf.data() + 4, buf.size() - 4};
+    try {
+        const uint32_t version = r.get<uint32_t>();
+        if (version != kVersion)
+            throw std::runtime_error("unsupported progressive mesh file version " + std::to_string(version));
+        const uint32_t kind = r.get<uint32_t>();
+        if (kind > 1) throw std::runtime_error("bad surface kind " + std::to_string(kind));
+        const uint64_t nv = r.get<uint32_t>(), nt = r.get<uint32_t>(), nn = r.get<uint32_t>();
+        const uint64_t expect = kHeader + nv * 24 + nt * 12 + nn * (kNodeBytes + 1) + 4;
+        if (buf.size() < expect) throw std::runtime_error("truncated progressive mesh file");
+        if (buf.size() > expect) throw std::runtime_error("trailing bytes after the progressive mesh");
+        const uint32_t stored = [&] {
+            uint32_t c;
+            std::memcpy(&c, buf.data() + buf.size() - 4, 4);
+            return c;
+        }();
+        if (uint32_t(crc32(0L, buf.data(), uInt(buf.size() - 4))) != stored)
+            throw std::runtime_error("bad checksum (corrupt progressive mesh file)");
+        if (nn < nv || nv >= kNone / 2 || nt >= kNone) throw std::runtime_error("bad node count");
+        ProgressiveMesh pm;
+        pm.kind_ = SurfaceKind(kind);
+        pm.orig_.positions.resize(nv);
+        for (Vec3& p : pm.orig_.positions) {
+            p.x = r.get<double>(), p.y = r.get<double>(), p.z = r.get<double>();
+            if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+                throw std::runtime_error("non-finite vertex coordinate");
+        }
+        pm.orig_.triangles.resize(nt);
+        for (Triangle& t : pm.orig_.triangles)
+            for (uint32_t& c : t) {
+                c = r.get<uint32_t>();
+                if (c >= nv) throw std::runtime_error("triangle vertex index out of range");
+            }
+        const std::string bad = validate_manifold(pm.orig_);
+        if (!bad.empty()) throw std::runtime_error("original mesh is not an oriented manifold: " + bad);
+        pm.nodes_.resize(nn);
+        for (uint64_t id = 0; id < nn; ++id) {
+            CollapseNode& n = pm.nodes_[id];
+            n.parent = r.get<uint32_t>(), n.child[0] = r.get<uint32_t>(), n.child[1] = r.get<uint32_t>();
+            n.position_leaf = r.get<uint32_t>(), n.side[0] = r.get<uint32_t>(), n.side[1] = r.get<uint32_t>();
+            n.error = r.get<float>();
+            n.leaf_box.min_x = r.get<double>(), n.leaf_box.min_y = r.get<double>();
+            n.leaf_box.max_x = r.get<double>(), n.leaf_box.max_y = r.get<double>();
+            const std::string at = "node " + std::to_string(id) + ": ";
+            if (n.parent != kNone && (n.parent >= nn || n.parent <= id)) throw std::runtime_error(at + "bad parent");
+            if (n.position_leaf >= nv) throw std::runtime_error(at + "position leaf out of range");
+            if (id < nv) {
+                if (n.child[0] != kNone || n.child[1] != kNone || n.position_leaf != id || n.side[0] != kNone ||
+                    n.side[1] != kNone)
+                    throw std::runtime_error(at + "bad leaf record");
+            } else {
+                if (n.child[0] >= id || n.child[1] >= id || n.child[0] == n.child[1])
+                    throw std::runtime_error(at + "bad children");
+                if (n.position_leaf != pm.nodes_[n.child[1]].position_leaf)
+                    throw std::runtime_error(at + "position does not follow child[1]");
+                if (n.side[0] == kNone || (n.side[0] >= nt) || (n.side[1] != kNone && n.side[1] >= nt))
+                    throw std::runtime_error(at + "side triangle out of range");
+            }
+        }
+        pm.visible_.resize(nn);
+        for (uint64_t id = 0; id < nn; ++id) {
+            const uint8_t b = r.get<uint8_t>();
+            if (b > 1) throw std::runtime_error("bad visibility flag");
+            pm.visible_[id] = b;
+        }
+        pm.rebuild_from_cut();
+        const std::string cut = validate_manifold(pm.current_mesh());
+        if (!cut.empty()) throw std::runtime_error("inconsistent cut: current mesh " + cut);
+        pm.build_grid();
+        return pm;
+    } catch (const std::runtime_error& e) {
+        throw std::runtime_error(where + e.what());
+    }
+}
+
+}  // namespace terrain

@@ -1,0 +1,207 @@
+// Progressive mesh over a binary collapse forest, after "A Simulated Annealing Algorithm for
+// Progressive Mesh Optimization" (sections III.A-C): every half-edge collapse creates a forest node
+// whose two children are the collapsed edge's endpoints; the visible vertices of the current mesh
+// are a cut through the forest, and ANY visible collapse point can be expanded, in any order.
+//
+// Representation (why it allows out-of-order expansion): every current triangle is the image of
+// exactly one original triangle under the map leaf -> its visible ancestor, and the current mesh is
+// exactly the set of original triangles whose three corners map to three distinct visible nodes.
+// So a node does not store its neighbours; it stores the (at most two) ORIGINAL triangles that
+// died when it was created ("side" triangles). Expanding p into (a, b):
+//  - each alive triangle around p sends its corner to a or b by which subtree holds the original
+//    corner vertex (the leaf test of view-dependent PMs; it settles the paper's case (2));
+//  - the side triangles come back; their third corner is traced from the original vertex up to its
+//    visible representative (the paper's case (1): "track back through the collapse tree").
+// Legality is checked on the result (manifold, no duplicate face, no flip); an illegal expansion is
+// refused with a reason, and force_expand() first expands the blocking neighbours (Hoppe's
+// force_vsplit). See ../shared/reference/selective-refinement.md.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "terrain/mesh/mesh.h"
+
+namespace terrain {
+
+// terrain: a 2.5D TIN; no triangle may have signed xy area <= 0, and a border vertex may only be
+// removed when it lies on the straight border line between its border neighbours (no post may
+// fall outside the mesh). general: a closed or bordered manifold; no face normal may flip.
+enum class SurfaceKind : uint8_t { terrain, general };
+
+struct XYBox {
+    double min_x, min_y, max_x, max_y;
+    bool intersects(const XYBox& o) const {
+        return min_x <= o.max_x && o.min_x <= max_x && min_y <= o.max_y && o.min_y <= max_y;
+    }
+};
+
+constexpr uint32_t kNone = UINT32_MAX;
+
+// One node of the collapse forest. Nodes 0..n-1 are the original vertices (leaves); node n+k is the
+// k-th collapse ever made (so a node id also orders nodes by creation time).
+struct CollapseNode {
+    uint32_t parent = kNone;
+    std::array<uint32_t, 2> child{kNone, kNone};  // child[0] moved onto child[1] (half-edge collapse)
+    uint32_t position_leaf = kNone;              // original vertex whose position the node carries
+    std::array<uint32_t, 2> side{kNone, kNone};  // original triangles that died at the collapse (kNone on a border)
+    float error = 0;                             // ET(v): collapse error of the tree rooted here
+    XYBox leaf_box{};                            // xy bounds of the tree's leaves (for region queries)
+};
+
+class ProgressiveMesh {
+public:
+    ProgressiveMesh(Mesh original, SurfaceKind kind);
+
+    // --- the original mesh and the forest
+    const Mesh& original() const { return orig_; }
+    SurfaceKind kind() const { return kind_; }
+    size_t node_count() const { return nodes_.size(); }
+    const CollapseNode& node(uint32_t id) const { return nodes_[id]; }
+    Vec3 position(uint32_t node) const { return orig_.positions[nodes_[node].position_leaf]; }
+    bool is_leaf(uint32_t node) const { return node < orig_.positions.size(); }
+
+    // --- the current cut
+    size_t face_count() const { return face_count_; }          // alive triangles
+    size_t visible_count() const { return carrying_count_; }  // visible nodes that carry at least one alive triangle
+    bool is_visible(uint32_t node) const { return node < visible_.size() && visible_[node]; }
+    bool is_alive(uint32_t original_triangle) const { return alive_[original_triangle] != 0; }
+    std::array<uint32_t, 3> current_triangle(uint32_t original_triangle) const { return cur_[original_triangle]; }
+    const std::vector<uint32_t>& visible_nodes() const { return visible_list_; }  // unordered list of visible node ids
+    // Alive original triangle ids around visible node v (its current star).
+    void star(uint32_t v, std::vector<uint32_t>& triangles) const;
+    // The same without a copy; the span is invalidated by the next operation on the mesh.
+    std::span<const uint32_t> star(uint32_t v) const {
+        const StarRef& r = stars_[v];
+        return {pool_.data() + r.off, r.size};
+    }
+    // Visible neighbours of v (its one-ring), no particular order, no repeats.
+    void neighbours(uint32_t v, std::vector<uint32_t>& out) const;
+    bool is_boundary(uint32_t v) const;                   // v has a border edge
+    bool is_boundary_edge(uint32_t a, uint32_t b) const;  // edge ab has exactly one alive triangle
+    // The visible ancestor of original vertex `leaf` (trace up the tree to the cut).
+    uint32_t representative(uint32_t leaf) const;
+    // The current mesh, indexed by position in `visible_out` (visible node id per output vertex, in
+    // increasing id order; visible nodes without a triangle are left out).
+    Mesh current_mesh(std::vector<uint32_t>* visible_out = nullptr) const;
+
+    // --- operations. why_not_* return "" when the operation is legal, else the reason.
+    std::string why_not_collapse(uint32_t from, uint32_t to) const;
+    // Half-edge collapse: `from` moves onto `to` (the new node carries `to`'s position). Returns the
+    // new node id, or kNone (and changes nothing) when illegal.
+    uint32_t collapse(uint32_t from, uint32_t to);
+    std::string why_not_expand(uint32_t node) const;
+    // Vertex split of a visible collapse point; false (and nothing changed) when illegal.
+    bool expand(uint32_t node);
+    // Expands the blocking neighbours first, then `node`. False (and nothing changed) if it still fails.
+    // Policy (Hoppe's force_vsplit, made transactional): expand `node` checking topology only, then
+    // keep expanding the nodes a topological refusal names (the representative shared by both side
+    // triangles when the region is too coarse, the corners of a fan that would break) and the
+    // collapse points on every triangle that became flipped or degenerate, until none is left; the
+    // intermediate states are never observed. Bounded by 65536 expansion attempts per call; when the
+    // bound is hit or nothing can be expanded, everything done is undone (same ids). Nodes expanded
+    // on the way are flagged so coarsen() can close them again.
+    bool force_expand(uint32_t node);
+    // Re-collapses a previously expanded node p (child[0] onto child[1]) under the SAME id, so
+    // refine/coarsen cycles do not grow the forest. Needs both children visible, still children of
+    // p, adjacent through exactly p's side triangles, and the collapse legal. False otherwise.
+    bool recollapse(uint32_t node);
+    std::string why_not_recollapse(uint32_t node) const;
+
+    // ET(v) of the paper: the distance between the tree's leaves (original vertices) and the current
+    // star of v. terrain: max |dz| of each leaf against the star triangle containing it in xy (a leaf
+    // outside the star's footprint, possible after neighbours moved, is measured against the plane
+    // of the star triangle nearest to it in xy); general: max 3D distance from each leaf to the star.
+    // 0 for a leaf. Computed lazily (it visits every leaf of the tree) and cached in node(v).error
+    // until v's star changes. Meaningful for visible nodes.
+    double collapse_error(uint32_t node);
+
+    // --- selective refinement. Visible collapse points whose tree's leaf_box touches `region` and
+    // whose error exceeds max_error are expanded (max_error < 0 or == 0: down to the original
+    // vertices); coarsen collapses back inside the region while the new ET stays <= max_error.
+    // Cost follows the number of touched trees, not the mesh size. Return the operations made.
+    // The trees are found through a uniform xy grid over the original vertices: the cells of the
+    // region grown by one cell, each leaf there mapped to its representative. coarsen also
+    // re-collapses the neighbours that refine force-expanded (they are flagged) when the error allows.
+    size_t refine(const XYBox& region, double max_error);
+    size_t coarsen(const XYBox& region, double max_error);
+
+    // --- persistence: versioned binary file (original vertices and triangles, forest, current cut).
+    // load() throws std::runtime_error with a clear message on a corrupt, truncated or foreign file.
+    void save(const std::string& path) const;
+    static ProgressiveMesh load(const std::string& path);
+
+private:
+    struct StarRef {
+        uint32_t off = 0, size = 0, cap = 0;
+    };
+    struct ScratchTri {
+        uint32_t t;
+        std::array<uint32_t, 3> c;
+        uint8_t kind;  // 0: corner moved, 1: corner renamed only (same position), 2: revived side triangle
+    };
+    ProgressiveMesh() = default;
+
+    // checks; fill scratch_ with the new corner sets; return nullptr when legal
+    const char* check_collapse(uint32_t from, uint32_t to, uint32_t reuse, bool geometry) const;
+    const char* check_expand(uint32_t p, std::vector<uint32_t>* blockers, bool geometry) const;
+    const char* check_fan(uint32_t centre, int& links) const;
+    bool triangle_ok(uint32_t t, const std::array<uint32_t, 3>& after, const std::array<uint32_t, 3>* before) const;
+    void apply_collapse(uint32_t from, uint32_t to, uint32_t q);
+    void apply_expand(uint32_t p);
+    bool expand_transaction(uint32_t node);
+    uint32_t down_to_child(uint32_t leaf, uint32_t p) const;
+    double compute_error(uint32_t v);
+    void collect_region(const XYBox& region, std::vector<uint32_t>& out);
+    void build_grid();
+    void rebuild_from_cut();
+    void grow_node_arrays(size_t n);
+
+    // star pool with power-of-two blocks and free lists
+    uint32_t pool_alloc(uint32_t cap);
+    void pool_free(uint32_t off, uint32_t cap);
+    void star_set(uint32_t v, uint32_t off, uint32_t size, uint32_t cap);
+    void star_push(uint32_t v, uint32_t t);
+    void star_remove(uint32_t v, uint32_t t);
+    void set_visible(uint32_t v, bool on);
+    void invalidate_error(uint32_t v) { err_valid_[v] = 0; }
+
+    Mesh orig_;
+    SurfaceKind kind_ = SurfaceKind::terrain;
+    std::vector<CollapseNode> nodes_;
+    std::vector<uint8_t> visible_;
+    std::vector<uint32_t> visible_list_, vis_pos_;
+    std::vector<std::array<uint32_t, 3>> cur_;
+    std::vector<uint8_t> alive_;
+    std::vector<StarRef> stars_;
+    std::vector<uint32_t> pool_;
+    std::vector<std::vector<uint32_t>> free_blocks_;
+    std::vector<uint8_t> err_valid_, forced_;
+    std::vector<uint8_t> tx_flag_;                    // per triangle, during expand_transaction
+    std::vector<std::array<uint32_t, 3>> tx_start_;
+    size_t face_count_ = 0, carrying_count_ = 0;
+
+    // xy grid over the original vertices (region queries)
+    double grid_x0_ = 0, grid_y0_ = 0, grid_inv_ = 1;
+    uint32_t grid_nx_ = 1, grid_ny_ = 1;
+    std::vector<uint32_t> cell_off_, cell_leaves_;
+
+    // scratch, reused by every operation (mutable: the checks are const and fill it)
+    mutable std::vector<ScratchTri> scratch_;
+    mutable std::vector<uint32_t> mark_a_, mark_b_, mark_f_, out_third_, in_third_;
+    mutable std::vector<uint8_t> cnt_a_, cnt_b_;
+    mutable std::vector<uint32_t> nbr_a_, nbr_b_, tmp_, tmp2_;
+    mutable uint32_t stamp_ = 0;
+    mutable uint32_t q_id_ = kNone, q_leaf_ = kNone;  // the not-yet-created collapse node during a check
+    mutable std::array<uint32_t, 2> e_tris_{kNone, kNone}, e_third_{kNone, kNone};
+    size_t expand_ops_ = 0, collapse_ops_ = 0;
+    uint32_t next_stamp() const;
+    void ensure_scratch(size_t n) const;
+    uint32_t leaf_of(uint32_t c) const { return c == q_id_ ? q_leaf_ : nodes_[c].position_leaf; }
+    Vec3 pos_of(uint32_t c) const { return orig_.positions[leaf_of(c)]; }
+};
+
+}  // namespace terrain

@@ -1,0 +1,532 @@
+// Property and scenario tests of the collapse-tree progressive mesh (paper sections III.A-C).
+// Every check of the current mesh uses the independent validators of terrain/mesh/mesh.h.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "terrain/mesh/mesh.h"
+#include "terrain/mesh/mesh_io.h"
+#include "terrain/pm/progressive_mesh.h"
+
+using namespace terrain;
+
+namespace {
+
+// ESRI ASCII grid window -> TIN (two counter-clockwise triangles per cell), metres from degrees.
+Mesh asc_window(const std::string& path, int row0, int col0, int rows, int cols) {
+    std::ifstream f(path);
+    if (!f) throw std::runtime_error("cannot open " + path);
+    std::string key;
+    double ncols = 0, nrows = 0, xll = 0, yll = 0, cell = 0, nodata = 0;
+    for (int i = 0; i < 6; ++i) {
+        double v;
+        f >> key >> v;
+        for (auto& ch : key) ch = char(std::tolower(ch));
+        if (key == "ncols") ncols = v;
+        else if (key == "nrows") nrows = v;
+        else if (key == "xllcorner") xll = v;
+        else if (key == "yllcorner") yll = v;
+        else if (key == "cellsize") cell = v;
+        else if (key == "nodata_value") nodata = v;
+    }
+    (void)xll, (void)nodata;
+    const int nc = int(ncols), nr = int(nrows);
+    std::vector<double> z(size_t(nc) * nr);
+    for (double& v : z) f >> v;
+    if (!f) throw std::runtime_error("short grid " + path);
+    const double lat = (yll + nr * cell / 2) * M_PI / 180;
+    const double sx = cell * std::cos(lat) * 111320, sy = cell * 110574;
+    Mesh m;
+    for (int r = 0; r < rows; ++r)      // r counted from the south edge of the window
+        for (int c = 0; c < cols; ++c) {
+            const int file_row = row0 + rows - 1 - r;  // file rows run north to south
+            m.positions.push_back({c * sx, r * sy, z[size_t(file_row) * nc + col0 + c]});
+        }
+    auto id = [&](int r, int c) { return uint32_t(r * cols + c); };
+    for (int r = 0; r + 1 < rows; ++r)
+        for (int c = 0; c + 1 < cols; ++c) {
+            m.triangles.push_back({id(r, c), id(r, c + 1), id(r + 1, c + 1)});
+            m.triangles.push_back({id(r, c), id(r + 1, c + 1), id(r + 1, c)});
+        }
+    return m;
+}
+
+Mesh blanca(int n) { return asc_window(TERRAIN_SAMPLES "/blanca.asc", 100, 120, n, n); }
+
+// A planar-ish grid with vertex id r*n+c at (c, r).
+Mesh grid(int n) {
+    Mesh m;
+    for (int r = 0; r < n; ++r)
+        for (int c = 0; c < n; ++c) m.positions.push_back({double(c), double(r), 0.05 * c * r});
+    for (int r = 0; r + 1 < n; ++r)
+        for (int c = 0; c + 1 < n; ++c) {
+            const uint32_t a = r * n + c;
+            m.triangles.push_back({a, a + 1, a + n + 1});
+            m.triangles.push_back({a, a + n + 1, a + n});
+        }
+    return m;
+}
+
+Triangle canonical(Triangle t) {  // rotation with the smallest index first: keeps orientation
+    const int i = int(std::min_element(t.begin(), t.end()) - t.begin());
+    return {t[i], t[(i + 1) % 3], t[(i + 2) % 3]};
+}
+
+std::vector<Triangle> canonical_set(const std::vector<Triangle>& ts) {
+    std::vector<Triangle> out;
+    for (const Triangle& t : ts) out.push_back(canonical(t));
+    std::sort(out.begin(), out.end());
+    return out;
+}
+
+// The current triangles in node ids.
+std::vector<Triangle> current_set(const ProgressiveMesh& pm) {
+    std::vector<Triangle> ts;
+    for (uint32_t t = 0; t < pm.original().triangles.size(); ++t)
+        if (pm.is_alive(t)) ts.push_back(pm.current_triangle(t));
+    return canonical_set(ts);
+}
+
+// Independent checks of the current mesh. Returns "" or the first problem.
+std::string check_current(const ProgressiveMesh& pm, long chi0) {
+    const Mesh m = pm.current_mesh();
+    const std::string bad = validate_manifold(m);
+    if (!bad.empty()) return bad;
+    if (euler_characteristic(m) != chi0)
+        return "euler characteristic " + std::to_string(euler_characteristic(m)) + " != " + std::to_string(chi0);
+    if (m.face_count() != pm.face_count()) return "face_count disagrees";
+    if (m.vertex_count() != pm.visible_count()) return "visible_count disagrees";
+    for (const Triangle& t : m.triangles) {
+        const Vec3 n = face_normal(m, t);
+        if (!(dot(n, n) > 0)) return "degenerate face";
+    }
+    if (pm.kind() == SurfaceKind::terrain && count_non_ccw_xy(m) != 0) return "triangle not counter-clockwise in xy";
+    return "";
+}
+
+uint32_t random_visible(const ProgressiveMesh& pm, std::mt19937_64& rng) {
+    const auto& vis = pm.visible_nodes();
+    return vis[rng() % vis.size()];
+}
+
+// A random visible collapse point that is not the newest node (out of order); kNone if none found.
+uint32_t random_collapse_point(const ProgressiveMesh& pm, std::mt19937_64& rng) {
+    const auto& vis = pm.visible_nodes();
+    uint32_t newest = 0;
+    for (int k = 0; k < 64; ++k) {
+        const uint32_t v = vis[rng() % vis.size()];
+        if (!pm.is_leaf(v) && v + 1 != pm.node_count()) return v;
+        newest = std::max(newest, v);
+    }
+    return kNone;
+}
+
+// One random legal-or-not collapse attempt; checks that a refused collapse changes nothing.
+bool try_random_collapse(ProgressiveMesh& pm, std::mt19937_64& rng, std::vector<uint32_t>& nb) {
+    const uint32_t v = random_visible(pm, rng);
+    pm.neighbours(v, nb);
+    if (nb.empty()) return false;
+    const uint32_t to = nb[rng() % nb.size()];
+    const std::string why = pm.why_not_collapse(v, to);
+    const size_t faces = pm.face_count(), nodes = pm.node_count();
+    const uint32_t q = pm.collapse(v, to);
+    EXPECT_EQ(q == kNone, !why.empty()) << why;
+    if (q == kNone) {
+        EXPECT_EQ(pm.face_count(), faces);
+        EXPECT_EQ(pm.node_count(), nodes);
+        EXPECT_TRUE(pm.is_visible(v) && pm.is_visible(to));
+        return false;
+    }
+    EXPECT_FALSE(pm.is_visible(v));
+    EXPECT_TRUE(pm.is_visible(q));
+    EXPECT_EQ(pm.node(q).child[0], v);
+    EXPECT_EQ(pm.node(q).child[1], to);
+    return true;
+}
+
+// Expands everything (force_expand over the visible collapse points until none is left).
+size_t expand_all(ProgressiveMesh& pm) {
+    for (int round = 0; round < 1000; ++round) {
+        std::vector<uint32_t> todo;
+        for (uint32_t v : pm.visible_nodes())
+            if (!pm.is_leaf(v)) todo.push_back(v);
+        if (todo.empty()) return 0;
+        std::sort(todo.rbegin(), todo.rend());
+        bool progress = false;
+        for (uint32_t v : todo)
+            if (pm.is_visible(v) && pm.force_expand(v)) progress = true;
+        if (!progress) {
+            for (uint32_t v : todo)
+                if (pm.is_visible(v)) std::fprintf(stderr, "stuck %u: %s\n", v, pm.why_not_expand(v).c_str());
+            return todo.size();
+        }
+    }
+    return 1;
+}
+
+struct RandomRun {
+    int collapses;      // first phase: collapses only
+    int mixed;          // second phase: collapses, out-of-order expansions, force expansions
+    int check_every;
+};
+
+void random_run(ProgressiveMesh& pm, uint64_t seed, RandomRun run) {
+    const long chi0 = euler_characteristic(pm.original());
+    const auto original = canonical_set(pm.original().triangles);
+    std::mt19937_64 rng(seed);
+    std::vector<uint32_t> nb;
+    int made = 0, refused = 0, expanded = 0, forced = 0, step = 0;
+    for (int i = 0; i < run.collapses; ++i, ++step) {
+        if (try_random_collapse(pm, rng, nb)) ++made;
+        else ++refused;
+        if (step % run.check_every == 0) ASSERT_EQ(check_current(pm, chi0), "") << "step " << step;
+    }
+    for (int i = 0; i < run.mixed; ++i, ++step) {
+        const uint64_t r = rng() % 100;
+        if (r < 50) {
+            made += try_random_collapse(pm, rng, nb);
+        } else {
+            const uint32_t p = random_collapse_point(pm, rng);
+            if (p == kNone) continue;
+            const size_t faces = pm.face_count();
+            if (r < 85) {
+                const std::string why = pm.why_not_expand(p);
+                const bool ok = pm.expand(p);
+                ASSERT_EQ(ok, why.empty()) << why;
+                if (ok) {
+                    ++expanded;
+                    const size_t sides = (pm.node(p).side[1] == kNone) ? 1 : 2;
+                    EXPECT_EQ(pm.face_count(), faces + sides);
+                    EXPECT_TRUE(pm.is_visible(pm.node(p).child[0]) && pm.is_visible(pm.node(p).child[1]));
+                } else {
+                    EXPECT_EQ(pm.face_count(), faces);
+                }
+            } else {
+                forced += pm.force_expand(p);
+            }
+        }
+        if (step % run.check_every == 0) ASSERT_EQ(check_current(pm, chi0), "") << "step " << step;
+    }
+    ASSERT_EQ(check_current(pm, chi0), "");
+    EXPECT_GT(made, run.collapses / 3);
+    if (run.mixed > 0) EXPECT_GT(expanded + forced, run.mixed / 20);
+    EXPECT_LT(pm.face_count(), pm.original().face_count());
+    ASSERT_EQ(expand_all(pm), 0u) << "collapse points left that could not be expanded";
+    ASSERT_EQ(check_current(pm, chi0), "");
+    EXPECT_EQ(pm.visible_count(), compact(pm.original()).vertex_count());
+    EXPECT_EQ(current_set(pm), original);
+    (void)refused;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- random property tests
+
+TEST(ProgressiveMesh, RandomOpsCow) {
+    ProgressiveMesh pm(read_mesh(TERRAIN_TEST_DATA "/cgal_cow.off"), SurfaceKind::general);
+    random_run(pm, 1234, {2000, 3000, 7});
+}
+
+TEST(ProgressiveMesh, RandomOpsHorizonsBordered) {
+    const Mesh h = read_mesh(TERRAIN_TEST_DATA "/cgal_horizons.off");
+    ASSERT_EQ(validate_manifold(h), "");
+    ProgressiveMesh pm(h, SurfaceKind::general);
+    random_run(pm, 99, {1000, 2000, 3});
+}
+
+TEST(ProgressiveMesh, RandomOpsBunny) {
+    ProgressiveMesh pm(read_mesh(TERRAIN_TEST_DATA "/bunny.off"), SurfaceKind::general);
+    random_run(pm, 7, {20000, 6000, 2500});
+}
+
+TEST(ProgressiveMesh, RandomOpsTerrainTin) {
+    ProgressiveMesh pm(blanca(60), SurfaceKind::terrain);
+    random_run(pm, 2024, {3000, 3000, 5});
+}
+
+TEST(ProgressiveMesh, RandomOpsTerrainTinDeep) {
+    // simplified to a few percent, then heavy out-of-order traffic
+    ProgressiveMesh pm(blanca(40), SurfaceKind::terrain);
+    random_run(pm, 5, {8000, 4000, 9});
+}
+
+// ---------------------------------------------------------------- the paper's Fig. 4
+
+TEST(ProgressiveMesh, PaperFig4OutOfOrderExpansion) {
+    // 5x5 grid, id = row*5 + col. e1 = 12 -> 13 makes q1; e2 = 17 -> 18 has the triangle
+    // (12, 18, 17), now (q1, 18, 17), on its edge: q1 is a relevant vertex of q2.
+    ProgressiveMesh pm(grid(5), SurfaceKind::terrain);
+    const auto original = canonical_set(pm.original().triangles);
+    const long chi0 = euler_characteristic(pm.original());
+    const uint32_t q1 = pm.collapse(12, 13);
+    ASSERT_NE(q1, kNone);
+    ASSERT_EQ(check_current(pm, chi0), "");
+    ASSERT_EQ(pm.why_not_collapse(17, 18), "");
+    const uint32_t q2 = pm.collapse(17, 18);
+    ASSERT_NE(q2, kNone);
+    ASSERT_EQ(check_current(pm, chi0), "");
+    EXPECT_EQ(pm.face_count(), 32u - 4u);
+    // one side triangle of q2 is the original (12, 18, 17); its third corner traces back to q1
+    bool q1_relevant = false;
+    for (uint32_t s : pm.node(q2).side) {
+        if (s == kNone) continue;
+        const Triangle o = pm.original().triangles[s];
+        for (uint32_t v : o)
+            if (v != 17 && v != 18 && pm.representative(v) == q1) q1_relevant = true;
+    }
+    EXPECT_TRUE(q1_relevant);
+    // expand q1 first (out of order): its relevant vertex 18 is inside q2 now (case (1))
+    ASSERT_EQ(pm.why_not_expand(q1), "");
+    ASSERT_TRUE(pm.expand(q1));
+    ASSERT_EQ(check_current(pm, chi0), "");
+    EXPECT_TRUE(pm.is_visible(12) && pm.is_visible(13) && pm.is_visible(q2));
+    // the triangle that carried q1 for q2 now carries 12 (case (2): the half linked to q2's side)
+    bool found = false;
+    for (uint32_t t = 0; t < pm.original().triangles.size(); ++t)
+        if (pm.is_alive(t)) {
+            const auto c = canonical(pm.current_triangle(t));
+            if (c == canonical({11, 12, q2})) found = true;
+        }
+    EXPECT_TRUE(found);
+    ASSERT_TRUE(pm.expand(q2));
+    ASSERT_EQ(check_current(pm, chi0), "");
+    EXPECT_EQ(current_set(pm), original);
+    EXPECT_EQ(pm.face_count(), 32u);
+}
+
+// ---------------------------------------------------------------- illegal operations
+
+namespace {
+Mesh fan_with_dent() {
+    // centre 0, ring 1..6; ring vertex 3 dents towards the centre so that moving 0 onto 1 flips (0,3,4)
+    Mesh m;
+    m.positions = {{0, 0, 0}, {2, 0, 0}, {2, 2, 0}, {0.3, 0.5, 0}, {-1, 1, 0}, {-1, -1, 0}, {1, -1, 0}};
+    m.triangles = {{0, 1, 2}, {0, 2, 3}, {0, 3, 4}, {0, 4, 5}, {0, 5, 6}, {0, 6, 1}};
+    return m;
+}
+Mesh tetrahedron() {
+    Mesh m;
+    m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    m.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+    return m;
+}
+Mesh bipyramid() {  // two tetrahedra glued on the triangle 0 1 2 (which is not a face)
+    Mesh m;
+    m.positions = {{1, 0, 0}, {-0.5, 0.8, 0}, {-0.5, -0.8, 0}, {0, 0, 1}, {0, 0, -1}};
+    m.triangles = {{0, 1, 3}, {1, 2, 3}, {2, 0, 3}, {1, 0, 4}, {2, 1, 4}, {0, 2, 4}};
+    return m;
+}
+void expect_refused(ProgressiveMesh& pm, uint32_t from, uint32_t to, const std::string& reason) {
+    const auto before = current_set(pm);
+    const size_t nodes = pm.node_count();
+    const std::string why = pm.why_not_collapse(from, to);
+    EXPECT_NE(why.find(reason), std::string::npos) << "got '" << why << "'";
+    EXPECT_EQ(pm.collapse(from, to), kNone);
+    EXPECT_EQ(current_set(pm), before);
+    EXPECT_EQ(pm.node_count(), nodes);
+    EXPECT_TRUE(pm.is_visible(from) && pm.is_visible(to));
+}
+}  // namespace
+
+TEST(ProgressiveMesh, IllegalCollapsesAreRefusedWithAReason) {
+    {
+        ProgressiveMesh pm(fan_with_dent(), SurfaceKind::terrain);
+        expect_refused(pm, 2, 5, "not adjacent");
+        expect_refused(pm, 0, 1, "flips triangle");
+        expect_refused(pm, 1, 0, "border vertex");  // a border corner may not leave the border
+        EXPECT_EQ(pm.why_not_collapse(0, 5), "");
+    }
+    {
+        ProgressiveMesh pm(tetrahedron(), SurfaceKind::general);
+        for (uint32_t a = 0; a < 4; ++a)
+            for (uint32_t b = 0; b < 4; ++b)
+                if (a != b) expect_refused(pm, a, b, "duplicate face");
+    }
+    {
+        ProgressiveMesh pm(bipyramid(), SurfaceKind::general);
+        expect_refused(pm, 0, 1, "link condition");
+        expect_refused(pm, 2, 1, "link condition");
+        EXPECT_EQ(pm.why_not_collapse(3, 0), "");  // pole onto the equator is fine
+        // and once 3 is gone, the remaining tetrahedron refuses everything
+        ASSERT_NE(pm.collapse(3, 0), kNone);
+        EXPECT_EQ(check_current(pm, 2), "");
+        EXPECT_NE(pm.why_not_collapse(4, 1), "");
+    }
+    {
+        ProgressiveMesh pm(grid(5), SurfaceKind::terrain);
+        expect_refused(pm, 0, 1, "border vertex not on a straight border");  // corner
+        EXPECT_EQ(pm.why_not_collapse(1, 2), "");                           // straight bottom edge
+        expect_refused(pm, 1, 6, "border vertex would leave the border");
+        const uint32_t q = pm.collapse(12, 13);
+        ASSERT_NE(q, kNone);
+        EXPECT_EQ(pm.why_not_collapse(12, 7), "not visible");
+        EXPECT_EQ(pm.why_not_expand(12), "not visible");
+        EXPECT_EQ(pm.why_not_expand(7), "leaf");
+        EXPECT_FALSE(pm.expand(7));
+    }
+}
+
+// ---------------------------------------------------------------- selective refinement
+
+namespace {
+size_t simplify_randomly(ProgressiveMesh& pm, size_t target_vertices, uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::vector<uint32_t> nb;
+    size_t attempts = 0;
+    while (pm.visible_count() > target_vertices && attempts < 100 * pm.original().vertex_count()) {
+        ++attempts;
+        const uint32_t v = random_visible(pm, rng);
+        pm.neighbours(v, nb);
+        if (!nb.empty()) pm.collapse(v, nb[rng() % nb.size()]);
+    }
+    return pm.visible_count();
+}
+bool inside(const XYBox& b, Vec3 p) { return p.x >= b.min_x && p.x <= b.max_x && p.y >= b.min_y && p.y <= b.max_y; }
+}  // namespace
+
+TEST(ProgressiveMesh, RefineBoxToZeroErrorRestoresOriginalInside) {
+    ProgressiveMesh pm(blanca(80), SurfaceKind::terrain);
+    const Mesh& o = pm.original();
+    const long chi0 = euler_characteristic(o);
+    simplify_randomly(pm, o.vertex_count() / 25, 11);
+    ASSERT_EQ(check_current(pm, chi0), "");
+    const size_t coarse_faces = pm.face_count();
+    const size_t nodes = pm.node_count();
+    const Box3 bb = o.bounds();
+    const double w = bb.max.x - bb.min.x, h = bb.max.y - bb.min.y;
+    const XYBox box{bb.min.x + 0.4 * w, bb.min.y + 0.3 * h, bb.min.x + 0.6 * w, bb.min.y + 0.5 * h};
+    const XYBox margin{box.min_x - 0.1 * w, box.min_y - 0.1 * h, box.max_x + 0.1 * w, box.max_y + 0.1 * h};
+
+    for (int cycle = 0; cycle < 3; ++cycle) {
+        const size_t ops = pm.refine(box, 0);
+        EXPECT_GT(ops, 0u);
+        ASSERT_EQ(check_current(pm, chi0), "");
+        // every original triangle inside the box is alive with its original corners
+        size_t inside_tris = 0;
+        for (uint32_t t = 0; t < o.triangles.size(); ++t) {
+            const Triangle& ot = o.triangles[t];
+            if (!inside(box, o.positions[ot[0]]) || !inside(box, o.positions[ot[1]]) || !inside(box, o.positions[ot[2]]))
+                continue;
+            ++inside_tris;
+            ASSERT_TRUE(pm.is_alive(t)) << "triangle " << t;
+            EXPECT_EQ(pm.current_triangle(t), (std::array<uint32_t, 3>{ot[0], ot[1], ot[2]}));
+        }
+        EXPECT_GT(inside_tris, 400u);
+        // outside the box (grown by a margin) the mesh stays coarse
+        size_t vis_out = 0, orig_out = 0;
+        for (uint32_t v : pm.visible_nodes()) vis_out += !inside(margin, pm.position(v));
+        for (const Vec3& p : o.positions) orig_out += !inside(margin, p);
+        EXPECT_LT(vis_out * 5, orig_out) << vis_out << " of " << orig_out;
+        // max_error > 0 leaves the region coarser than max_error 0 did, but refines it
+        const size_t back = pm.coarsen(box, 1e30);
+        EXPECT_GT(back, 0u);
+        ASSERT_EQ(check_current(pm, chi0), "");
+        EXPECT_EQ(pm.face_count(), coarse_faces) << "cycle " << cycle;
+        EXPECT_EQ(pm.node_count(), nodes) << "coarsen must re-use the node ids";
+    }
+    // an error bound: refining to max_error e leaves no visible tree in the box above e
+    const double e = 5.0;
+    pm.refine(box, e);
+    ASSERT_EQ(check_current(pm, chi0), "");
+    for (uint32_t v : std::vector<uint32_t>(pm.visible_nodes()))
+        if (!pm.is_leaf(v) && pm.node(v).leaf_box.intersects(box)) EXPECT_LE(pm.collapse_error(v), e);
+}
+
+TEST(ProgressiveMesh, CollapseErrorMeasuresLeavesAgainstTheStar) {
+    // a flat grid with one raised interior vertex: collapsing it costs exactly its height
+    Mesh m = grid(5);
+    for (Vec3& p : m.positions) p.z = 0;
+    m.positions[12].z = 3;
+    ProgressiveMesh pm(m, SurfaceKind::terrain);
+    const uint32_t q = pm.collapse(12, 13);
+    ASSERT_NE(q, kNone);
+    EXPECT_DOUBLE_EQ(pm.collapse_error(q), 3.0);
+    EXPECT_EQ(pm.collapse_error(7), 0.0);
+    ProgressiveMesh pg(m, SurfaceKind::general);
+    const uint32_t g = pg.collapse(12, 13);
+    ASSERT_NE(g, kNone);
+    EXPECT_DOUBLE_EQ(pg.collapse_error(g), 3.0);  // the plane z = 0 lies below the raised vertex
+}
+
+// ---------------------------------------------------------------- persistence
+
+namespace {
+std::string temp_path(const std::string& name) { return testing::TempDir() + "/" + name; }
+std::vector<char> read_all(const std::string& p) {
+    std::ifstream f(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+void write_all(const std::string& p, const std::vector<char>& b) {
+    std::ofstream f(p, std::ios::binary | std::ios::trunc);
+    f.write(b.data(), std::streamsize(b.size()));
+}
+std::string load_error(const std::string& p) {
+    try {
+        ProgressiveMesh::load(p);
+    } catch (const std::runtime_error& e) {
+        return e.what();
+    }
+    return "";
+}
+}  // namespace
+
+TEST(ProgressiveMesh, SaveLoadRoundTripAndCorruptFiles) {
+    ProgressiveMesh pm(read_mesh(TERRAIN_TEST_DATA "/cgal_cow.off"), SurfaceKind::general);
+    std::mt19937_64 rng(3);
+    std::vector<uint32_t> nb;
+    for (int i = 0; i < 2000; ++i) try_random_collapse(pm, rng, nb);
+    for (int i = 0; i < 200; ++i) {
+        const uint32_t p = random_collapse_point(pm, rng);
+        if (p != kNone) pm.force_expand(p);
+    }
+    const std::string path = temp_path("pm_roundtrip.tlpm");
+    pm.save(path);
+    ProgressiveMesh back = ProgressiveMesh::load(path);
+    std::vector<uint32_t> va, vb;
+    const Mesh ma = pm.current_mesh(&va), mb = back.current_mesh(&vb);
+    EXPECT_EQ(va, vb);
+    ASSERT_EQ(ma.triangles, mb.triangles);
+    ASSERT_EQ(ma.positions.size(), mb.positions.size());
+    for (size_t i = 0; i < ma.positions.size(); ++i) EXPECT_EQ(ma.positions[i].z, mb.positions[i].z);
+    ASSERT_EQ(pm.node_count(), back.node_count());
+    for (uint32_t i = 0; i < pm.node_count(); ++i) {
+        const CollapseNode &a = pm.node(i), &b = back.node(i);
+        ASSERT_EQ(a.parent, b.parent);
+        ASSERT_EQ(a.child, b.child);
+        ASSERT_EQ(a.side, b.side);
+        ASSERT_EQ(a.position_leaf, b.position_leaf);
+        ASSERT_EQ(a.leaf_box.min_x, b.leaf_box.min_x);
+        ASSERT_EQ(back.is_visible(i), pm.is_visible(i));
+    }
+    EXPECT_EQ(back.face_count(), pm.face_count());
+    // the loaded mesh keeps working: everything expands back to the original
+    EXPECT_EQ(expand_all(back), 0u);
+    EXPECT_EQ(current_set(back), canonical_set(back.original().triangles));
+
+    const std::vector<char> bytes = read_all(path);
+    const std::string bad = temp_path("pm_bad.tlpm");
+    write_all(bad, std::vector<char>(bytes.begin(), bytes.begin() + bytes.size() / 2));
+    EXPECT_NE(load_error(bad).find("truncated progressive mesh file"), std::string::npos) << load_error(bad);
+    write_all(bad, std::vector<char>(bytes.begin(), bytes.begin() + 10));
+    EXPECT_NE(load_error(bad).find("truncated"), std::string::npos) << load_error(bad);
+    std::vector<char> flipped = bytes;
+    flipped[bytes.size() / 3] ^= 0x10;
+    write_all(bad, flipped);
+    EXPECT_NE(load_error(bad).find("bad checksum"), std::string::npos) << load_error(bad);
+    std::vector<char> magic = bytes;
+    magic[0] = 'X';
+    write_all(bad, magic);
+    EXPECT_NE(load_error(bad).find("bad magic"), std::string::npos) << load_error(bad);
+    std::vector<char> version = bytes;
+    version[4] = 9;
+    write_all(bad, version);
+    EXPECT_NE(load_error(bad).find("version"), std::string::npos) << load_error(bad);
+    EXPECT_NE(load_error(temp_path("does_not_exist.tlpm")).find("cannot open"), std::string::npos);
+    std::remove(path.c_str());
+    std::remove(bad.c_str());
+}
