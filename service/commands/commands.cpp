@@ -4,11 +4,15 @@ namespace terrain::cli {
 
 // One line per subcommand; each is defined in service/commands/<name>.cpp.
 extern const Command mesh_info_command;
+extern const Command info_command;
+extern const Command triangulate_command;
 extern const Command tile_info_command;
 
 const std::vector<Command>& commands() {
     static const std::vector<Command> all = {
         mesh_info_command,
+        info_command,
+        triangulate_command,
         tile_info_command,
     };
     return all;
