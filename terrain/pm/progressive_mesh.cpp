@@ -927,44 +927,112 @@ size_t ProgressiveMesh::refine(const XYBox& region, double max_error) {
 
 size_t ProgressiveMesh::coarsen(const XYBox& region, double max_error) {
     size_t ops = 0;
-    std::vector<uint32_t> vis, work, nb;
+    std::vector<uint32_t> vis, work, retry, nb;
     const double limit = std::max(max_error, 0.0);
     auto candidate = [&](uint32_t p) {
         if (p == kNone || p >= nodes_.size() || visible_[p] || is_leaf(p)) return false;
         const uint32_t a = nodes_[p].child[0], b = nodes_[p].child[1];
         return visible_[a] && visible_[b] && nodes_[a].parent == p && nodes_[b].parent == p;
     };
+    auto wanted = [&](uint32_t p) { return candidate(p) && (forced_[p] || nodes_[p].leaf_box.intersects(region)); };
     for (int pass = 0; pass < 64; ++pass) {
         size_t pass_ops = 0;
         collect_region(region, vis);
         work.clear();
-        for (uint32_t v : vis) {
-            const uint32_t p = nodes_[v].parent;
-            if (candidate(p) && nodes_[p].leaf_box.intersects(region)) work.push_back(p);
-        }
+        for (uint32_t v : vis)
+            if (wanted(nodes_[v].parent)) work.push_back(nodes_[v].parent);
+        for (uint32_t p : retry)
+            if (wanted(p)) work.push_back(p);
+        retry.clear();
         std::sort(work.begin(), work.end());
         work.erase(std::unique(work.begin(), work.end()), work.end());
         while (!work.empty()) {
             const uint32_t p = work.back();
             work.pop_back();
-            if (!candidate(p) || !recollapse(p)) continue;
+            if (!wanted(p)) continue;
+            if (!recollapse(p)) {
+                retry.push_back(p);
+                continue;
+            }
             if (collapse_error(p) > limit && expand(p)) continue;
             ++pass_ops;
-            const bool was_forced = forced_[p];
             forced_[p] = 0;
-            (void)was_forced;
-            if (candidate(nodes_[p].parent)) work.push_back(nodes_[p].parent);
-            // neighbours that refinement opened up only to make room (force_expand) close again
+            if (wanted(nodes_[p].parent)) work.push_back(nodes_[p].parent);
+            // neighbours opened up by refine (inside the region or forced to make room) close again
             neighbours(p, nb);
-            for (uint32_t y : nb) {
-                const uint32_t py = nodes_[y].parent;
-                if (candidate(py) && forced_[py]) work.push_back(py);
-            }
+            for (uint32_t y : nb)
+                if (wanted(nodes_[y].parent)) work.push_back(nodes_[y].parent);
         }
+        std::sort(retry.begin(), retry.end());
+        retry.erase(std::unique(retry.begin(), retry.end()), retry.end());
+        if (pass_ops == 0 && !retry.empty()) pass_ops = coarsen_transaction(retry, region, limit);
         ops += pass_ops;
         if (pass_ops == 0) break;
     }
     return ops;
+}
+
+// The mirror of expand_transaction for coarsen: recollapse the refused candidates (and the ones
+// they make possible) checking topology only, then undo the latest recollapses, in exact reverse
+// order (always legal), until no triangle is flipped or degenerate. Returns the recollapses kept.
+size_t ProgressiveMesh::coarsen_transaction(const std::vector<uint32_t>& candidates, const XYBox& region, double limit) {
+    if (tx_flag_.size() < cur_.size()) {
+        tx_flag_.resize(cur_.size(), 0);
+        tx_start_.resize(cur_.size());
+    }
+    auto wanted = [&](uint32_t p) {
+        if (p == kNone || p >= nodes_.size() || visible_[p] || is_leaf(p)) return false;
+        const uint32_t a = nodes_[p].child[0], b = nodes_[p].child[1];
+        return visible_[a] && visible_[b] && nodes_[a].parent == p && nodes_[b].parent == p &&
+               (forced_[p] || nodes_[p].leaf_box.intersects(region));
+    };
+    std::vector<uint32_t> work(candidates), log, touched, nb;
+    size_t nbad = 0, budget = kTxBudget;
+    auto touch = [&](uint32_t t) {
+        if (!(tx_flag_[t] & 1)) {
+            tx_flag_[t] = 1;
+            tx_start_[t] = cur_[t];
+            touched.push_back(t);
+        }
+    };
+    auto evaluate = [&](uint32_t t) {
+        const bool good = !alive_[t] || triangle_ok(t, cur_[t], &tx_start_[t]);
+        const uint8_t f = tx_flag_[t];
+        if (good && (f & 2)) tx_flag_[t] &= uint8_t(~2), --nbad;
+        if (!good && !(f & 2)) tx_flag_[t] |= 2, ++nbad;
+    };
+    while (!work.empty() && budget--) {
+        const uint32_t p = work.back();
+        work.pop_back();
+        if (!wanted(p) || check_collapse(nodes_[p].child[0], nodes_[p].child[1], p, false)) continue;
+        for (const ScratchTri& st : scratch_) touch(st.t);
+        for (uint32_t t : e_tris_)
+            if (t != kNone) touch(t);
+        apply_collapse(nodes_[p].child[0], nodes_[p].child[1], p);
+        log.push_back(p);
+        for (const ScratchTri& st : scratch_) evaluate(st.t);
+        for (uint32_t t : nodes_[p].side)
+            if (t != kNone) evaluate(t);
+        if (wanted(nodes_[p].parent)) work.push_back(nodes_[p].parent);
+        neighbours(p, nb);
+        for (uint32_t y : nb)
+            if (wanted(nodes_[y].parent)) work.push_back(nodes_[y].parent);
+    }
+    while (nbad > 0 && !log.empty()) {
+        const uint32_t p = log.back();
+        log.pop_back();
+        if (check_expand(p, nullptr, false)) throw std::logic_error("progressive mesh: cannot undo a collapse");
+        apply_expand(p);
+        for (const ScratchTri& st : scratch_) evaluate(st.t);
+    }
+    for (uint32_t t : touched) tx_flag_[t] = 0;
+    size_t kept = 0;
+    for (uint32_t p : log) {
+        forced_[p] = 0;
+        if (limit < INFINITY && visible_[p] && collapse_error(p) > limit && expand(p)) continue;
+        ++kept;
+    }
+    return kept;
 }
 
 // ---------------------------------------------------------------- persistence

@@ -153,6 +153,7 @@ private:
     void apply_collapse(uint32_t from, uint32_t to, uint32_t q);
     void apply_expand(uint32_t p);
     bool expand_transaction(uint32_t node);
+    size_t coarsen_transaction(const std::vector<uint32_t>& candidates, const XYBox& region, double limit);
     uint32_t down_to_child(uint32_t leaf, uint32_t p) const;
     double compute_error(uint32_t v);
     void collect_region(const XYBox& region, std::vector<uint32_t>& out);

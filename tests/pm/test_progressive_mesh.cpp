@@ -184,7 +184,9 @@ void random_run(ProgressiveMesh& pm, uint64_t seed, RandomRun run) {
     for (int i = 0; i < run.collapses; ++i, ++step) {
         if (try_random_collapse(pm, rng, nb)) ++made;
         else ++refused;
-        if (step % run.check_every == 0) ASSERT_EQ(check_current(pm, chi0), "") << "step " << step;
+        if (step % run.check_every == 0) {
+            ASSERT_EQ(check_current(pm, chi0), "") << "step " << step;
+        }
     }
     for (int i = 0; i < run.mixed; ++i, ++step) {
         const uint64_t r = rng() % 100;
@@ -210,11 +212,15 @@ void random_run(ProgressiveMesh& pm, uint64_t seed, RandomRun run) {
                 forced += pm.force_expand(p);
             }
         }
-        if (step % run.check_every == 0) ASSERT_EQ(check_current(pm, chi0), "") << "step " << step;
+        if (step % run.check_every == 0) {
+            ASSERT_EQ(check_current(pm, chi0), "") << "step " << step;
+        }
     }
     ASSERT_EQ(check_current(pm, chi0), "");
     EXPECT_GT(made, run.collapses / 3);
-    if (run.mixed > 0) EXPECT_GT(expanded + forced, run.mixed / 20);
+    if (run.mixed > 0) {
+        EXPECT_GT(expanded + forced, run.mixed / 20);
+    }
     EXPECT_LT(pm.face_count(), pm.original().face_count());
     ASSERT_EQ(expand_all(pm), 0u) << "collapse points left that could not be expanded";
     ASSERT_EQ(check_current(pm, chi0), "");
@@ -434,7 +440,9 @@ TEST(ProgressiveMesh, RefineBoxToZeroErrorRestoresOriginalInside) {
     pm.refine(box, e);
     ASSERT_EQ(check_current(pm, chi0), "");
     for (uint32_t v : std::vector<uint32_t>(pm.visible_nodes()))
-        if (!pm.is_leaf(v) && pm.node(v).leaf_box.intersects(box)) EXPECT_LE(pm.collapse_error(v), e);
+        if (!pm.is_leaf(v) && pm.node(v).leaf_box.intersects(box)) {
+            EXPECT_LE(pm.collapse_error(v), e);
+        }
 }
 
 TEST(ProgressiveMesh, CollapseErrorMeasuresLeavesAgainstTheStar) {
