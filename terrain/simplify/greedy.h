@@ -1,0 +1,50 @@
+// Greedy half-edge-collapse simplification on a progressive mesh: a priority queue of directed
+// edges (from -> to, `from` moves onto `to`, so the kept vertex is an endpoint: no new positions),
+// lazily invalidated, popped cheapest first. Every collapse goes through ProgressiveMesh::collapse
+// after why_not_collapse() == "", so the collapse forest records it and the result can be refined.
+//
+// Face count: an interior collapse removes 2 faces, a border collapse 1. When exactly one face is
+// left to remove, only border collapses are taken. If none is legal then, the last border collapse
+// is expanded again (two faces left) and the run finishes with an interior collapse. A mesh without
+// border loses faces in pairs, so an odd difference is unreachable there: the run stops at
+// target + 1 (the nearest count that keeps at least the requested detail) and says so in
+// SimplifyResult::note; so does a run that runs out of legal collapses.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "terrain/pm/progressive_mesh.h"
+
+namespace terrain {
+
+struct SimplifyResult {
+    size_t input_faces = 0;
+    size_t output_faces = 0;
+    size_t target_faces = 0;
+    size_t collapses = 0;   // collapses made (each is a forest node)
+    size_t expansions = 0;  // collapses undone to fix the parity at the end (0 or 1)
+    bool exact = false;  // output_faces == target_faces
+    std::string note;    // why the target was not reached, else ""
+};
+
+// The cost model of one greedy run. cost(from, to) is evaluated for visible, adjacent nodes;
+// collapsed() is told about each collapse made (node = the new forest node) before new costs are
+// asked for.
+struct CollapseCost {
+    virtual ~CollapseCost() = default;
+    virtual double cost(const ProgressiveMesh& pm, uint32_t from, uint32_t to) = 0;
+    virtual void collapsed(const ProgressiveMesh& pm, uint32_t node, uint32_t from, uint32_t to) = 0;
+};
+
+// The shared driver: collapses the cheapest legal directed edge until pm.face_count() == target_faces
+// (or nothing legal is left). Ties are broken by the lower kept id, then the lower moved id, so runs
+// are deterministic.
+SimplifyResult greedy_simplify(ProgressiveMesh& pm, size_t target_faces, CollapseCost& cost);
+
+// Shortest edge first. Both directions of an edge cost its length, so the tie rule decides: the
+// endpoint with the LOWER node id is kept when that collapse is legal, else the other one.
+SimplifyResult simplify_shortest_edge(ProgressiveMesh& pm, size_t target_faces);
+
+}  // namespace terrain

@@ -1,0 +1,43 @@
+// Quadric error metric simplification (Garland and Heckbert, "Surface Simplification Using Quadric
+// Error Metrics", 1997) restricted to endpoint placement: each edge offers both half-edge directions.
+// Plane quadrics are area-weighted; every border edge adds the plane through it perpendicular to its
+// face (Garland's boundary constraint) with a large weight, so borders are kept unless collapsing
+// along them is free. A node's quadric is the sum of its children's.
+//
+// The cost of from -> to, by default, is Q_from(p_to) / w_from: the area-averaged squared distance
+// of the kept position from the planes that `from` stands for (the normalised form meshoptimizer
+// uses). Measured with our Metro-style measurer on the bunny at 1000 faces: 0.93 % of the diagonal
+// (Metro 4.07 on meshoptimizer: 0.949 %), where the plain (Q_from + Q_to)(p_to) of the paper gives
+// 1.31 % and its normalised form 1.37 %: the plain sum favours collapses next to already coarse
+// regions. Both variants stay available through QemOptions.
+#pragma once
+
+#include <array>
+
+#include "terrain/simplify/greedy.h"
+
+namespace terrain {
+
+// Symmetric 4x4 quadric: the upper triangle of [A b; b^T c] as 10 doubles.
+struct Quadric {
+    std::array<double, 10> q{};  // a00 a01 a02 a11 a12 a22 b0 b1 b2 c
+    double weight = 0;           // sum of the planes' weights
+
+    // Adds w * (n.x + d)^2 for the plane n.x + d = 0 (n of unit length).
+    void add_plane(Vec3 n, double d, double w);
+    Quadric& operator+=(const Quadric& o);
+    double evaluate(Vec3 v) const;
+};
+
+// Per original vertex: its faces' area-weighted plane quadrics plus the border penalty planes.
+std::vector<Quadric> vertex_quadrics(const Mesh& mesh, double border_weight = 100.0);
+
+struct QemOptions {
+    bool include_kept_quadric = false;  // cost with Q_from + Q_to instead of Q_from
+    bool normalise = true;              // divide by the quadric's total weight
+    double border_weight = 100.0;       // border planes weigh border_weight * edge length^2
+};
+
+SimplifyResult simplify_qem(ProgressiveMesh& pm, size_t target_faces, const QemOptions& options = {});
+
+}  // namespace terrain

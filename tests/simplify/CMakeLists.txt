@@ -1,0 +1,1 @@
+terrain_test(test_simplify SOURCES test_simplify.cpp LIBS terrain_simplify terrain_error)
