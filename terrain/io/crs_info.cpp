@@ -5,6 +5,7 @@
 #include <string>
 
 #include <cpl_conv.h>
+#include <cpl_error.h>
 #include <ogr_spatialref.h>
 
 #include "terrain/io/readers.h"
@@ -12,6 +13,12 @@
 namespace terrain::io_detail {
 
 namespace {
+
+// PROJ/OGR print parse failures to stderr; here a failure just means "no usable CRS".
+struct QuietOgr {
+    QuietOgr() { CPLPushErrorHandler(CPLQuietErrorHandler); }
+    ~QuietOgr() { CPLPopErrorHandler(); }
+};
 
 constexpr double kFoot = 0.3048;
 constexpr double kUsSurveyFoot = 1200.0 / 3937.0;  // 0.3048006096...
@@ -118,6 +125,7 @@ double epsg_unit_to_metres(int code) {
 }
 
 bool set_crs_from_srs(const OGRSpatialReference& srs, SourcePoints& out) {
+    QuietOgr quiet;
     SourcePoints described = out;
     described.crs_wkt = export_wkt(srs);
     if (described.crs_wkt.empty()) return false;
@@ -127,12 +135,14 @@ bool set_crs_from_srs(const OGRSpatialReference& srs, SourcePoints& out) {
 }
 
 bool set_crs_from_wkt(const std::string& wkt, SourcePoints& out) {
+    QuietOgr quiet;
     OGRSpatialReference srs;
     if (wkt.empty() || srs.importFromWkt(wkt.c_str()) != OGRERR_NONE) return false;
     return set_crs_from_srs(srs, out);
 }
 
 void set_crs_from_epsg(int horizontal_epsg, int vertical_epsg, SourcePoints& out) {
+    QuietOgr quiet;
     if (vertical_epsg > 0) out.vertical_crs = "EPSG:" + std::to_string(vertical_epsg);
     if (horizontal_epsg <= 0) return;
     out.crs_name = "EPSG:" + std::to_string(horizontal_epsg);

@@ -175,6 +175,75 @@ void check_pcd_header(const std::string& path) {
     if (point_step > 0 && static_cast<long long>(sz[1]) != n * point_step) bad("uncompressed size differs from WIDTH x HEIGHT points");
 }
 
+// PCL's PLYReader asserts (aborts the process) on several header shapes it cannot lay out, and
+// reshapes the cloud from its own camera/range_grid elements and obj_info lines. Uploads are
+// untrusted, so the header is checked first (PLY 1.0: "ply", format, element/property lines,
+// end_header) and only shapes PCL lays out consistently pass: x, y, z scalar vertex properties,
+// no vertex lists, PCL's colour pseudo-fields (red..blue, alpha) in an order it can place.
+void check_ply_header(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    if (!f) throw ReadError(path + ": cannot open for reading");
+    auto bad = [&](const std::string& why) { throw ReadError(path + ": not a readable PLY file (" + why + ")"); };
+    std::string line, element;
+    size_t header_bytes = 0, line_no = 0;
+    bool have_format = false, have_vertex = false, ended = false;
+    int red = 0, blue = 0, xyz = 0;
+    while (std::getline(f, line)) {
+        header_bytes += line.size() + 1;
+        if (header_bytes > (1 << 16)) bad("header longer than 64 KiB");
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        std::istringstream ls(line);
+        std::string key;
+        ls >> key;
+        if (++line_no == 1) {
+            if (key != "ply") bad("missing \"ply\" signature");
+            continue;
+        }
+        if (key == "end_header") {
+            ended = true;
+            break;
+        }
+        if (key == "format") {
+            std::string fmt, version;
+            ls >> fmt >> version;
+            if (fmt != "ascii" && fmt != "binary_little_endian" && fmt != "binary_big_endian") bad("unknown format " + fmt);
+            have_format = true;
+        } else if (key == "element") {
+            long long count = -1;
+            ls >> element >> count;
+            if (count < 0 || count > (1LL << 31)) bad("bad element line \"" + line + "\"");
+            if (element == "camera" || element == "range_grid") bad("PCL-specific element \"" + element + "\" is not supported");
+            if (element == "vertex") {
+                if (have_vertex) bad("two vertex elements");
+                have_vertex = true;
+            }
+        } else if (key == "property") {
+            if (element.empty()) bad("property before any element");
+            std::string type, name;
+            ls >> type;
+            if (element != "vertex") continue;
+            if (type == "list") bad("list property in the vertex element");
+            ls >> name;
+            if (name.empty()) bad("property without a name");
+            const bool byte = type == "uchar" || type == "uint8";
+            if (name == "x" || name == "y" || name == "z") ++xyz;
+            if (byte && (name == "red" || name == "diffuse_red")) ++red;
+            if (byte && (name == "blue" || name == "diffuse_blue") && ++blue > red) bad("vertex blue without red");
+            if (byte && name == "alpha" && red == 0) bad("vertex alpha without red");
+        } else if (key == "obj_info") {
+            std::string what;
+            ls >> what;
+            if (what == "num_cols" || what == "num_rows") bad("obj_info " + what + " is not supported");
+        } else if (key != "comment" && !key.empty()) {
+            bad("unknown header line \"" + key + "\"");
+        }
+    }
+    if (!ended) bad("no end_header");
+    if (!have_format) bad("no format line");
+    if (!have_vertex) bad("no vertex element");
+    if (xyz < 3) bad("vertex element lacks x, y or z");
+}
+
 }  // namespace
 
 // PCL reports failure by return code, sometimes by exception; either becomes our ReadError.
@@ -198,6 +267,7 @@ SourcePoints read_pcd(const std::string& path) {
 }
 
 SourcePoints read_ply(const std::string& path) {
+    check_ply_header(path);
     return load_with_pcl(path, "ply", "PLY", [&](pcl::PCLPointCloud2& c) { return pcl::io::loadPLYFile(path, c); });
 }
 

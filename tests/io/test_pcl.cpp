@@ -105,3 +105,22 @@ TEST(Ply, Truncated) {
                        "property float z\nend_header\n" + std::string(30, '\2');
     EXPECT_READ_ERROR(io_test::write_text("a.ply", text), "not a readable PLY file");
 }
+
+TEST(Ply, ColouredPointCloud) {
+    std::string text = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\n"
+                       "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty uchar alpha\nend_header\n"
+                       "1.5 2.5 3.5 255 0 0 255\n-1 -2 -3 0 255 0 128\n";
+    io_test::expect_xyz(read_points(io_test::write_text("c.ply", text)), {{1.5, 2.5, 3.5}, {-1, -2, -3}});
+}
+
+// Header shapes PCL's reader would abort the process on (assertions) are refused up front.
+TEST(Ply, ShapesPclCannotLayOutAreRefused) {
+    const std::string head = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\n";
+    EXPECT_READ_ERROR(io_test::write_text("l.ply", head + "property list uchar int extra\nend_header\n1 2 3 1 5\n4 5 6 2 5 6\n"),
+                      "list property in the vertex element");
+    EXPECT_READ_ERROR(io_test::write_text("b.ply", head + "property uchar blue\nend_header\n1 2 3 4\n5 6 7 8\n"),
+                      "blue without red");
+    EXPECT_READ_ERROR(io_test::write_text("c.ply", head + "element camera 1\nproperty int viewportx\nend_header\n1 2 3\n4 5 6\n9\n"),
+                      "\"camera\" is not supported");
+    EXPECT_READ_ERROR(io_test::write_text("n.ply", "ply\nformat ascii 1.0\nelement face 0\nend_header\n"), "no vertex element");
+}
