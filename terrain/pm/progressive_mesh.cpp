@@ -135,6 +135,12 @@ uint32_t ProgressiveMesh::next_stamp() const {
 // constructor and by load). Throws when the cut is not a cut.
 void ProgressiveMesh::rebuild_from_cut() {
     const size_t nn = nodes_.size();
+    parent_.resize(nn);
+    npos_.resize(nn);
+    for (size_t v = 0; v < nn; ++v) {
+        parent_[v] = nodes_[v].parent;
+        npos_[v] = orig_.positions[nodes_[v].position_leaf];
+    }
     const uint32_t nv = uint32_t(orig_.positions.size());
     grow_node_arrays(nn + 1);
     visible_list_.clear();
@@ -347,7 +353,7 @@ bool ProgressiveMesh::is_boundary_edge(uint32_t a, uint32_t b) const {
 
 uint32_t ProgressiveMesh::representative(uint32_t leaf) const {
     uint32_t x = leaf;
-    while (x != kNone && !visible_[x]) x = nodes_[x].parent;
+    while (x != kNone && !visible_[x]) x = parent_[x];
     return x;
 }
 
@@ -375,26 +381,29 @@ Mesh ProgressiveMesh::current_mesh(std::vector<uint32_t>* visible_out) const {
 bool ProgressiveMesh::triangle_ok(uint32_t t, const std::array<uint32_t, 3>& after,
                                   const std::array<uint32_t, 3>* before) const {
     const Vec3 a = pos_of(after[0]), b = pos_of(after[1]), c = pos_of(after[2]);
-    const Triangle& o = orig_.triangles[t];
-    const bool original_shape = leaf_of(after[0]) == o[0] && leaf_of(after[1]) == o[1] && leaf_of(after[2]) == o[2];
+    auto original_shape = [&] {
+        const Triangle& o = orig_.triangles[t];
+        return leaf_of(after[0]) == o[0] && leaf_of(after[1]) == o[1] && leaf_of(after[2]) == o[2];
+    };
     if (kind_ == SurfaceKind::terrain) {
         const double a2 = signed_area2_xy(a, b, c);
-        return original_shape ? a2 > 0 : a2 > kAreaEps * max_edge2_xy(a, b, c);
+        if (a2 > kAreaEps * max_edge2_xy(a, b, c)) return true;
+        return a2 > 0 && original_shape();
     }
     const Vec3 n = cross(b - a, c - a);
     const double n2 = dot(n, n);
-    if (original_shape) return n2 > 0;
     const double l2 = max_edge2(a, b, c);
-    if (!(n2 > kAreaEps * kAreaEps * l2 * l2)) return false;
     Vec3 nb;
     if (before) {
         const Vec3 pa = pos_of((*before)[0]), pb = pos_of((*before)[1]), pc = pos_of((*before)[2]);
         nb = cross(pb - pa, pc - pa);
     } else {
+        const Triangle& o = orig_.triangles[t];
         const Vec3 pa = orig_.positions[o[0]], pb = orig_.positions[o[1]], pc = orig_.positions[o[2]];
         nb = cross(pb - pa, pc - pa);
     }
-    return dot(n, nb) > 0;
+    if (n2 > kAreaEps * kAreaEps * l2 * l2 && dot(n, nb) > 0) return true;
+    return n2 > 0 && original_shape();
 }
 
 // Edge-manifold and duplicate test around `centre` over the scratch triangles that contain it:
@@ -512,6 +521,7 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
     const uint32_t q = reuse != kNone ? reuse : uint32_t(nn);
     q_id_ = q;
     q_leaf_ = nodes_[to].position_leaf;
+    q_src_ = to;
     scratch_.clear();
     const char* why = nullptr;
     for (uint32_t t : sf) {
@@ -542,7 +552,7 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
 // Walks up from `leaf` to the child of p whose subtree holds it (kNone if p is not an ancestor).
 uint32_t ProgressiveMesh::down_to_child(uint32_t leaf, uint32_t p) const {
     uint32_t x = leaf;
-    while (x != kNone && nodes_[x].parent != p) x = nodes_[x].parent;
+    while (x != kNone && parent_[x] != p) x = parent_[x];
     return x;
 }
 
@@ -580,7 +590,7 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
         uint32_t r = kNone;
         for (int i = 0; i < 3; ++i) {
             uint32_t x = orig_.triangles[sd][i];
-            while (nodes_[x].parent != p && !visible_[x]) x = nodes_[x].parent;
+            while (parent_[x] != p && !visible_[x]) x = parent_[x];
             s.c[i] = x;
             if (x == a) ++na;
             else if (x == b) ++nb;
@@ -648,6 +658,8 @@ std::string ProgressiveMesh::why_not_recollapse(uint32_t p) const {
 void ProgressiveMesh::apply_collapse(uint32_t from, uint32_t to, uint32_t q) {
     if (q == nodes_.size()) {
         nodes_.emplace_back();
+        parent_.push_back(kNone);
+        npos_.push_back(npos_[to]);
         grow_node_arrays(nodes_.size() + 1);
     }
     CollapseNode& nq = nodes_[q];
@@ -679,8 +691,8 @@ void ProgressiveMesh::apply_collapse(uint32_t from, uint32_t to, uint32_t q) {
     star_set(from, 0, 0, 0);
     star_set(to, 0, 0, 0);
     stars_[q] = {off, n, cap};
-    nodes_[from].parent = q;
-    nodes_[to].parent = q;
+    nodes_[from].parent = parent_[from] = q;
+    nodes_[to].parent = parent_[to] = q;
     set_visible(from, false);
     set_visible(to, false);
     set_visible(q, true);

@@ -173,6 +173,8 @@ private:
     Mesh orig_;
     SurfaceKind kind_ = SurfaceKind::terrain;
     std::vector<CollapseNode> nodes_;
+    std::vector<uint32_t> parent_;  // = nodes_[v].parent, dense for the tree walks
+    std::vector<Vec3> npos_;        // = position(v), dense for the geometric checks
     std::vector<uint8_t> visible_;
     std::vector<uint32_t> visible_list_, vis_pos_;
     std::vector<std::array<uint32_t, 3>> cur_;
@@ -202,7 +204,8 @@ private:
     uint32_t next_stamp() const;
     void ensure_scratch(size_t n) const;
     uint32_t leaf_of(uint32_t c) const { return c == q_id_ ? q_leaf_ : nodes_[c].position_leaf; }
-    Vec3 pos_of(uint32_t c) const { return orig_.positions[leaf_of(c)]; }
+    Vec3 pos_of(uint32_t c) const { return c == q_id_ ? npos_[q_src_] : npos_[c]; }
+    mutable uint32_t q_src_ = 0;  // `to` of the collapse under check (q carries its position)
 };
 
 }  // namespace terrain

@@ -235,30 +235,30 @@ void random_run(ProgressiveMesh& pm, uint64_t seed, RandomRun run) {
 
 TEST(ProgressiveMesh, RandomOpsCow) {
     ProgressiveMesh pm(read_mesh(TERRAIN_TEST_DATA "/cgal_cow.off"), SurfaceKind::general);
-    random_run(pm, 1234, {2000, 3000, 7});
+    random_run(pm, 1234, {2000, 3000, 20});
 }
 
 TEST(ProgressiveMesh, RandomOpsHorizonsBordered) {
     const Mesh h = read_mesh(TERRAIN_TEST_DATA "/cgal_horizons.off");
     ASSERT_EQ(validate_manifold(h), "");
     ProgressiveMesh pm(h, SurfaceKind::general);
-    random_run(pm, 99, {1000, 2000, 3});
+    random_run(pm, 99, {1000, 2000, 6});
 }
 
 TEST(ProgressiveMesh, RandomOpsBunny) {
     ProgressiveMesh pm(read_mesh(TERRAIN_TEST_DATA "/bunny.off"), SurfaceKind::general);
-    random_run(pm, 7, {20000, 6000, 2500});
+    random_run(pm, 7, {20000, 6000, 6500});
 }
 
 TEST(ProgressiveMesh, RandomOpsTerrainTin) {
     ProgressiveMesh pm(blanca(60), SurfaceKind::terrain);
-    random_run(pm, 2024, {3000, 3000, 5});
+    random_run(pm, 2024, {3000, 3000, 25});
 }
 
 TEST(ProgressiveMesh, RandomOpsTerrainTinDeep) {
     // simplified to a few percent, then heavy out-of-order traffic
     ProgressiveMesh pm(blanca(40), SurfaceKind::terrain);
-    random_run(pm, 5, {8000, 4000, 9});
+    random_run(pm, 5, {8000, 4000, 10});
 }
 
 // ---------------------------------------------------------------- the paper's Fig. 4
