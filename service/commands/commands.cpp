@@ -6,6 +6,7 @@ namespace terrain::cli {
 extern const Command mesh_info_command;
 extern const Command info_command;
 extern const Command triangulate_command;
+extern const Command serve_command;
 extern const Command tile_info_command;
 
 const std::vector<Command>& commands() {
@@ -13,6 +14,7 @@ const std::vector<Command>& commands() {
         mesh_info_command,
         info_command,
         triangulate_command,
+        serve_command,
         tile_info_command,
     };
     return all;
