@@ -118,7 +118,7 @@ void check_pcd_header(const std::string& path) {
             try {
                 size_t used = 0;
                 out = std::stoll(v[0], &used);
-                if (used != v[0].size() || out < 0) bad("bad " + key + " value \"" + v[0] + "\"");
+                if (used != v[0].size() || out < 0 || out > (1LL << 31)) bad("bad " + key + " value \"" + v[0] + "\"");
             } catch (const std::logic_error&) {
                 bad("bad " + key + " value \"" + v[0] + "\"");
             }
@@ -140,7 +140,7 @@ void check_pcd_header(const std::string& path) {
         bad("FIELDS, SIZE, TYPE and COUNT disagree in length");
     if (width < 0) bad("no WIDTH");
     if (points >= 0 && width * height != points) bad("WIDTH x HEIGHT differs from POINTS");
-    long long point_step = 0;
+    long long point_step = 0, values_per_point = 0;
     for (size_t i = 0; i < fields.size(); ++i) {
         const std::string& t = types[i];
         const std::string& z = sizes[i];
@@ -157,11 +157,18 @@ void check_pcd_header(const std::string& path) {
             if (count < 1 || count > 1 << 20) bad("bad COUNT for field " + fields[i]);
         }
         point_step += std::stoll(z) * count;
+        values_per_point += count;
     }
-    if (data == "ascii") return;
+    // PCL allocates WIDTH x HEIGHT points before reading: a short file must not claim billions.
+    f.clear();
     f.seekg(0, std::ios::end);
     const long long body = static_cast<long long>(f.tellg()) - static_cast<long long>(header_bytes);
     const long long n = width * height;
+    if (data == "ascii") {
+        // Every value takes at least one character and one separator.
+        if (n > 0 && (body < 0 || n > (body + 1) / (2 * values_per_point))) bad("ascii data shorter than WIDTH x HEIGHT points");
+        return;
+    }
     if (data == "binary") {
         if (body < 0 || (point_step > 0 && n > body / point_step)) bad("binary data shorter than WIDTH x HEIGHT points");
         return;
@@ -173,6 +180,16 @@ void check_pcd_header(const std::string& path) {
     f.read(reinterpret_cast<char*>(sz), sizeof sz);
     if (sz[0] > body - 8) bad("compressed data shorter than its size field");
     if (point_step > 0 && static_cast<long long>(sz[1]) != n * point_step) bad("uncompressed size differs from WIDTH x HEIGHT points");
+    // LZF expands at most ~88x (a 3-byte back reference copies up to 264 bytes).
+    if (sz[1] > 100LL * sz[0] + 64) bad("uncompressed size implausible for the compressed data");
+}
+
+int ply_type_size(const std::string& t) {
+    if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
+    if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+    if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32") return 4;
+    if (t == "double" || t == "float64") return 8;
+    return 0;
 }
 
 // PCL's PLYReader asserts (aborts the process) on several header shapes it cannot lay out, and
@@ -188,6 +205,8 @@ void check_ply_header(const std::string& path) {
     size_t header_bytes = 0, line_no = 0;
     bool have_format = false, have_vertex = false, ended = false;
     int red = 0, blue = 0, xyz = 0;
+    bool binary = false;
+    long long vertex_count = 0, vertex_bytes = 0, vertex_values = 0;
     while (std::getline(f, line)) {
         header_bytes += line.size() + 1;
         if (header_bytes > (1 << 16)) bad("header longer than 64 KiB");
@@ -207,6 +226,7 @@ void check_ply_header(const std::string& path) {
             std::string fmt, version;
             ls >> fmt >> version;
             if (fmt != "ascii" && fmt != "binary_little_endian" && fmt != "binary_big_endian") bad("unknown format " + fmt);
+            binary = fmt != "ascii";
             have_format = true;
         } else if (key == "element") {
             long long count = -1;
@@ -216,6 +236,7 @@ void check_ply_header(const std::string& path) {
             if (element == "vertex") {
                 if (have_vertex) bad("two vertex elements");
                 have_vertex = true;
+                vertex_count = count;
             }
         } else if (key == "property") {
             if (element.empty()) bad("property before any element");
@@ -225,6 +246,10 @@ void check_ply_header(const std::string& path) {
             if (type == "list") bad("list property in the vertex element");
             ls >> name;
             if (name.empty()) bad("property without a name");
+            const int size = ply_type_size(type);
+            if (size == 0) bad("unknown property type \"" + type + "\"");
+            vertex_bytes += size;
+            ++vertex_values;
             const bool byte = type == "uchar" || type == "uint8";
             if (name == "x" || name == "y" || name == "z") ++xyz;
             if (byte && (name == "red" || name == "diffuse_red")) ++red;
@@ -242,6 +267,13 @@ void check_ply_header(const std::string& path) {
     if (!have_format) bad("no format line");
     if (!have_vertex) bad("no vertex element");
     if (xyz < 3) bad("vertex element lacks x, y or z");
+    // PCL allocates every vertex before reading: a short file must not claim billions.
+    f.clear();
+    f.seekg(0, std::ios::end);
+    const long long body = static_cast<long long>(f.tellg()) - static_cast<long long>(header_bytes);
+    const long long min_record = binary ? vertex_bytes : 2 * vertex_values;
+    if (vertex_count > 0 && (body < 0 || vertex_count > (body + 1) / min_record))
+        bad("data shorter than the " + std::to_string(vertex_count) + " vertices the header declares");
 }
 
 }  // namespace

@@ -45,8 +45,35 @@ struct DatasetCloser {
 };
 using DatasetPtr = std::unique_ptr<GDALDataset, DatasetCloser>;
 
+// Drivers that follow references out of the file (other local files, URLs): an uploaded XML
+// or VRT must not make the service read its own disk or fetch from the network.
+bool indirect_driver(const std::string& name) {
+    static const char* denied[] = {"VRT", "WMS", "WMTS", "WCS", "HTTP", "DAAS", "EEDAI", "OGCAPI", "STACIT", "STACTA",
+                                   "PLMOSAIC", "GTI", "DERIVED", "ESRIC", "Rasterlite", "MBTiles", "NGW", "TileDB"};
+    for (const char* d : denied)
+        if (EQUAL(name.c_str(), d)) return true;
+    return false;
+}
+
+const std::vector<std::string>& allowed_drivers() {
+    static const std::vector<std::string> names = [] {
+        std::vector<std::string> v;
+        GDALDriverManager* m = GetGDALDriverManager();
+        for (int i = 0; i < m->GetDriverCount(); ++i) {
+            std::string n = m->GetDriver(i)->GetDescription();
+            if (!indirect_driver(n)) v.push_back(n);
+        }
+        return v;
+    }();
+    return names;
+}
+
 DatasetPtr open(const std::string& path) {
-    return DatasetPtr(GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY | GDAL_OF_VERBOSE_ERROR));
+    std::vector<const char*> allowed;
+    for (const std::string& n : allowed_drivers()) allowed.push_back(n.c_str());
+    allowed.push_back(nullptr);
+    return DatasetPtr(GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY | GDAL_OF_VERBOSE_ERROR,
+                                        allowed.data()));
 }
 
 // Containers (netCDF with several variables, HDF) show no bands but list subdatasets; take the
@@ -121,6 +148,13 @@ bool read_raster(const std::string& path, SourcePoints& out, std::string& why) {
     GDALRasterBand* band = ds->GetRasterBand(1);
     const int w = ds->GetRasterXSize(), h = ds->GetRasterYSize();
     if (!band || w <= 0 || h <= 0) throw ReadError(path + ": raster has no cells");
+
+    // A few bytes of sparse GeoTIFF can declare any size; past this the points alone would need
+    // more than 3 GB, more than a terrain service should take from one upload.
+    constexpr long long kMaxCells = 1LL << 27;
+    if (static_cast<long long>(w) * h > kMaxCells)
+        throw ReadError(path + ": raster of " + std::to_string(w) + " x " + std::to_string(h) +
+                        " cells is larger than the " + std::to_string(kMaxCells) + "-cell limit; crop or resample it first");
 
     SourcePoints r;
     r.format = "raster";

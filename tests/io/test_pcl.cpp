@@ -124,3 +124,16 @@ TEST(Ply, ShapesPclCannotLayOutAreRefused) {
                       "\"camera\" is not supported");
     EXPECT_READ_ERROR(io_test::write_text("n.ply", "ply\nformat ascii 1.0\nelement face 0\nend_header\n"), "no vertex element");
 }
+
+// PCL allocates the declared points before reading; a short file must not claim billions.
+TEST(Ply, DeclaredCountLargerThanFile) {
+    EXPECT_READ_ERROR(io_test::write_text("big.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 2000000000\n"
+                                                     "property float x\nproperty float y\nproperty float z\nend_header\n" +
+                                                         std::string(120, '\0')),
+                      "data shorter than the 2000000000 vertices");
+}
+
+TEST(Pcd, DeclaredCountLargerThanFile) {
+    std::string text = pcd_header("x y z", "4 4 4", "F F F", "1 1 1", 2000000000, "ascii") + "1 2 3\n";
+    EXPECT_READ_ERROR(io_test::write_text("big.pcd", text), "ascii data shorter");
+}

@@ -248,3 +248,26 @@ TEST(RasterBad, FormatOverrideForUploadWithoutExtension) {
     EXPECT_EQ(sp.points.size(), 95u * 90 - sp.nodata_cells);
     EXPECT_EQ(read_points(path).points.size(), sp.points.size());  // detection without a hint too
 }
+
+TEST(RasterBad, HugeSparseRasterIsRefused) {
+    // 20000 x 20000 cells in a few hundred bytes (no blocks written).
+    const std::string path = io_test::temp_path("sparse.tif");
+    GDALAllRegister();
+    const char* options[] = {"SPARSE_OK=TRUE", "TILED=YES", nullptr};
+    GDALDataset* ds = GetGDALDriverManager()->GetDriverByName("GTiff")->Create(path.c_str(), 20000, 20000, 1, GDT_Int16,
+                                                                              const_cast<char**>(options));
+    ASSERT_NE(ds, nullptr);
+    GDALClose(ds);
+    ASSERT_LT(std::filesystem::file_size(path), 100000u);
+    EXPECT_READ_ERROR(path, "larger than the 134217728-cell limit");
+}
+
+TEST(RasterBad, VrtIsNotFollowed) {
+    // A VRT can point at any file on the server (or a URL); uploads must not reach them.
+    const std::string vrt = "<VRTDataset rasterXSize=\"95\" rasterYSize=\"90\"><VRTRasterBand dataType=\"Int16\" band=\"1\">"
+                            "<SimpleSource><SourceFilename relativeToVRT=\"0\">" TERRAIN_SAMPLES "/terra_elev_luxembourg.tif"
+                            "</SourceFilename><SourceBand>1</SourceBand></SimpleSource></VRTRasterBand></VRTDataset>\n";
+    const std::string path = io_test::write_text("ref.vrt", vrt);
+    EXPECT_READ_ERROR(path, "unrecognised file format");
+    EXPECT_NE(io_test::read_error(path, "raster").find("unrecognised file format"), std::string::npos);
+}
