@@ -8,6 +8,8 @@ extern const Command info_command;
 extern const Command triangulate_command;
 extern const Command serve_command;
 extern const Command tile_info_command;
+extern const Command hausdorff_command;
+extern const Command simplify_command;
 
 const std::vector<Command>& commands() {
     static const std::vector<Command> all = {
@@ -16,6 +18,8 @@ const std::vector<Command>& commands() {
         triangulate_command,
         serve_command,
         tile_info_command,
+        hausdorff_command,
+        simplify_command,
     };
     return all;
 }

@@ -1,0 +1,109 @@
+// `terrain-lod simplify MESH --faces N --method NAME --out OUT.ply`: simplify on a progressive mesh
+// and measure the result against the input (Metro-style Hausdorff; vertical error for terrain).
+#include <nlohmann/json.hpp>
+#include <algorithm>
+#include <chrono>
+#include <iostream>
+
+#include "service/args.h"
+#include "service/commands/commands.h"
+#include "terrain/error/hausdorff.h"
+#include "terrain/error/vertical_error.h"
+#include "terrain/mesh/mesh_io.h"
+#include "terrain/simplify/methods.h"
+
+namespace terrain::cli {
+
+static bool ends_with_ply(std::string path) {
+    std::transform(path.begin(), path.end(), path.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    return path.size() >= 4 && path.compare(path.size() - 4, 4, ".ply") == 0;
+}
+
+static int run_simplify(const std::vector<std::string>& argv) {
+    Args args(argv, {"faces", "method", "out", "kind", "samples"}, {});
+    const std::string path = args.positional(0, "MESH file");
+    if (args.positional().size() > 1) throw UsageError("simplify takes one mesh");
+    const long long faces = args.get_int("faces", -1);
+    if (faces < 1) throw UsageError("--faces N (N >= 1) is required");
+    const std::string method_name = args.get("method", "qem");
+    const SimplifyMethod* method = find_simplify_method(method_name);
+    if (!method) throw UsageError("unknown --method '" + method_name + "' (one of " + simplify_method_names() + ")");
+    const auto out_path = args.get("out");
+    if (!out_path) throw UsageError("--out OUT.ply is required");
+    const long long samples = args.get_int("samples", 0);
+    if (samples < 0) throw UsageError("--samples must be >= 0");
+
+    const Mesh input = read_mesh(path);
+    std::vector<std::string> comments;
+    if (ends_with_ply(path)) comments = read_ply_comments(path);
+    const bool has_frame = std::any_of(comments.begin(), comments.end(),
+                                       [](const std::string& c) { return c.rfind("frame_origin", 0) == 0; });
+    const std::string kind_name = args.get("kind", has_frame ? "terrain" : "general");
+    if (kind_name != "terrain" && kind_name != "general") throw UsageError("--kind must be terrain or general");
+    const SurfaceKind kind = kind_name == "terrain" ? SurfaceKind::terrain : SurfaceKind::general;
+    if (input.triangles.empty()) throw std::runtime_error(path + ": the mesh has no triangle");
+    if (const std::string problem = validate_manifold(input); !problem.empty())
+        throw std::runtime_error(path + ": not an oriented 2-manifold: " + problem);
+    if (kind == SurfaceKind::terrain && count_non_ccw_xy(input) > 0)
+        throw std::runtime_error(path + ": --kind terrain needs every triangle counter-clockwise in xy");
+
+    const auto t0 = std::chrono::steady_clock::now();
+    ProgressiveMesh pm(input, kind);
+    const SimplifyResult r = method->run(pm, static_cast<size_t>(faces));
+    const Mesh output = compact(pm.current_mesh());
+    const double time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+
+    comments.push_back("simplified by terrain-lod simplify --method " + method_name + " to " +
+                       std::to_string(output.face_count()) + " faces");
+    write_ply(*out_path, output, comments);
+
+    SamplingOptions sampling;
+    sampling.samples_target = static_cast<size_t>(samples);
+    const HausdorffResult h = hausdorff(input, output, sampling);
+    nlohmann::json out = {
+        {"method", method_name},
+        {"kind", kind_name},
+        {"input", {{"vertices", input.vertex_count()}, {"faces", input.face_count()}}},
+        {"output", {{"vertices", output.vertex_count()}, {"faces", output.face_count()}, {"path", *out_path}}},
+        {"target_faces", r.target_faces},
+        {"exact", r.exact},
+        {"time_ms", time_ms},
+        {"hausdorff", h.hausdorff},
+        {"hausdorff_pct", h.hausdorff_pct},
+        {"forward", {{"max", h.forward.max}, {"mean", h.forward.mean}, {"rms", h.forward.rms}, {"samples", h.forward.samples}}},
+        {"backward", {{"max", h.backward.max}, {"mean", h.backward.mean}, {"rms", h.backward.rms}, {"samples", h.backward.samples}}},
+    };
+    if (!r.note.empty()) out["note"] = r.note;
+    if (kind == SurfaceKind::terrain) {
+        const VerticalError v = vertical_error(input, output);
+        out["vertical"] = {{"max", v.max},
+                           {"rms", v.rms},
+                           {"max_at_posts", v.max_at_posts},
+                           {"rms_at_posts", v.rms_at_posts},
+                           {"posts", v.posts},
+                           {"crossings", v.crossings},
+                           {"posts_outside", v.posts_outside},
+                           {"flipped_triangles", v.flipped_triangles}};
+    }
+    std::cout << out.dump(2) << std::endl;
+    return 0;
+}
+
+extern const Command simplify_command = {
+    "simplify", "simplify a mesh to N faces on a progressive mesh and measure the error",
+    "usage: terrain-lod simplify MESH --faces N --out OUT.ply [--method qem|shortest] [--kind terrain|general]\n"
+    "                            [--samples S]\n\n"
+    "Reads MESH (.off, .ply or .obj), simplifies it by half-edge collapses (kept vertices are input\n"
+    "vertices) to exactly N faces where reachable (a mesh without border loses faces in pairs: an odd\n"
+    "difference stops one face above, with a note), writes binary PLY (input PLY comments such as\n"
+    "frame_origin are kept) and prints JSON: input/output counts, time_ms (simplification only),\n"
+    "hausdorff and hausdorff_pct (two-sided, Metro-style, % of the input's bbox diagonal), forward and\n"
+    "backward {max, mean, rms, samples}; for terrain also vertical {max, rms (posts and edge crossings),\n"
+    "max_at_posts, rms_at_posts, posts_outside, flipped_triangles}.\n"
+    "  --method    qem (default) or shortest; an unknown name lists the available methods\n"
+    "  --kind      terrain (2.5D: no xy flip, border kept) or general; default terrain when the\n"
+    "              PLY has a frame_origin comment (written by triangulate), else general\n"
+    "  --samples   measurer samples per direction (default 10 x the larger face count)",
+    run_simplify};
+
+}  // namespace terrain::cli
