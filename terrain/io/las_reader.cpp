@@ -2,6 +2,7 @@
 // Only what a terrain needs: X/Y/Z of every record (scale/offset applied) and the CRS records
 // (GeoKeyDirectoryTag 34735 per GeoTIFF 1.0 section 2.4, OGC WKT 2112, also as 1.4 EVLR).
 // Every offset and count from the file is checked against the file size before use.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>

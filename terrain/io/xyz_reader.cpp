@@ -59,42 +59,67 @@ SourcePoints read_xyz(const std::string& path) {
     std::error_code ec;
     const auto size = std::filesystem::file_size(path, ec);
     if (ec) throw ReadError(path + ": cannot open: " + ec.message());
-    std::string text(size, '\0');
-    if (size && !f.read(text.data(), static_cast<std::streamsize>(size)))
-        throw ReadError(path + ": read error");
-    if (text.find('\0') != std::string::npos) throw ReadError(path + ": not a text file (contains NUL bytes)");
 
     SourcePoints out;
     out.format = "xyz";
     out.points.reserve(size / 24);
-    size_t pos = 0, line_no = 0;
+    size_t line_no = 0;
     bool first_data_line = true;
-    while (pos < text.size()) {
-        size_t end = text.find('\n', pos);
-        if (end == std::string::npos) end = text.size();
-        std::string_view line(text.data() + pos, end - pos);
-        pos = end + 1;
+    auto handle = [&](std::string_view line) {
         ++line_no;
         if (size_t hash = line.find('#'); hash != std::string_view::npos) line = line.substr(0, hash);
         Parsed p = parse_line(line);
-        if (p.fields == 0) continue;
+        if (p.fields == 0) return;
         const bool was_first = first_data_line;
         first_data_line = false;
         if (p.numeric < p.fields && p.numeric < 3) {
-            if (was_first) continue;  // header line ("x,y,z" or "X Y Z intensity")
+            if (was_first) return;  // header line ("x,y,z" or "X Y Z intensity")
             throw ReadError(path + ": line " + std::to_string(line_no) + ": \"" + std::string(p.bad) +
                             "\" is not a number (expected x y z)");
         }
         if (p.numeric < 3) {
             // A lone integer first line is a PTS point count.
-            if (was_first && p.fields == 1 && p.v[0] >= 0 && std::floor(p.v[0]) == p.v[0]) continue;
+            if (was_first && p.fields == 1 && p.v[0] >= 0 && std::floor(p.v[0]) == p.v[0]) return;
             throw ReadError(path + ": line " + std::to_string(line_no) + ": " + std::to_string(p.fields) +
                             " column" + (p.fields == 1 ? "" : "s") + ", expected at least 3 (x y z)");
         }
         if (!std::isfinite(p.v[0]) || !std::isfinite(p.v[1]) || !std::isfinite(p.v[2]))
             throw ReadError(path + ": line " + std::to_string(line_no) + ": NaN or infinite coordinate");
         out.points.push_back({p.v[0], p.v[1], p.v[2]});
+    };
+
+    // Blocks of 1 MiB; a line split by a block boundary is carried into the next block.
+    constexpr size_t kBlock = 1 << 20;
+    std::vector<char> buf(kBlock);
+    std::string carry;
+    while (f) {
+        f.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+        const size_t n = static_cast<size_t>(f.gcount());
+        if (n == 0) break;
+        std::string_view block(buf.data(), n);
+        if (block.find('\0') != std::string_view::npos) throw ReadError(path + ": not a text file (contains NUL bytes)");
+        size_t pos = 0;
+        if (!carry.empty()) {
+            size_t end = block.find('\n');
+            if (end == std::string_view::npos) {
+                carry.append(block);
+                if (carry.size() > (64u << 20)) throw ReadError(path + ": line " + std::to_string(line_no + 1) + " is longer than 64 MiB");
+                continue;
+            }
+            carry.append(block.substr(0, end));
+            handle(carry);
+            carry.clear();
+            pos = end + 1;
+        }
+        for (;;) {
+            size_t end = block.find('\n', pos);
+            if (end == std::string_view::npos) break;
+            handle(block.substr(pos, end - pos));
+            pos = end + 1;
+        }
+        carry.assign(block.substr(pos));
     }
+    if (!carry.empty()) handle(carry);
     out.declared_points = out.points.size();
     return out;
 }

@@ -209,6 +209,22 @@ TEST(RasterSynth, NetcdfUnitsAttributeFeet) {
     EXPECT_DOUBLE_EQ(sp.z_to_metres, 0.3048);
 }
 
+TEST(RasterSynth, CompoundCrsGivesVerticalDatum) {
+    const std::string path = io_test::temp_path("c.tif");
+    write_raster(path, "GTiff", 1, 1, {5}, [](GDALDataset& ds, GDALRasterBand&) {
+        OGRSpatialReference h, v, c;
+        h.importFromEPSG(32613);
+        v.importFromEPSG(5703);  // NAVD88 height (m)
+        c.SetCompoundCS("UTM 13N + NAVD88", &h, &v);
+        ds.SetSpatialRef(&c);
+    });
+    SourcePoints sp = read_points(path);
+    EXPECT_EQ(sp.crs_name, "EPSG:32613");
+    EXPECT_EQ(sp.vertical_crs, "EPSG:5703");
+    EXPECT_TRUE(sp.z_units_known);
+    EXPECT_DOUBLE_EQ(sp.z_to_metres, 1.0);
+}
+
 TEST(RasterSynth, UsSurveyFeetUnit) {
     const std::string path = io_test::temp_path("us.tif");
     write_raster(path, "GTiff", 1, 1, {5}, [](GDALDataset&, GDALRasterBand& b) { b.SetUnitType("US survey foot"); });

@@ -60,3 +60,23 @@ TEST(Xyz, NoPoints) {
 TEST(Xyz, BinaryIsRejected) {
     EXPECT_READ_ERROR(io_test::write_text("a.xyz", std::string("1 2 3\n\0\0\x01", 9)), "not a text file");
 }
+
+TEST(Xyz, LinesAcrossReadBlocks) {
+    // Well over one 1 MiB read block, with line lengths that drift so boundaries fall mid-line.
+    std::string text = "easting northing height\n";
+    const int n = 120000;
+    for (int i = 0; i < n; ++i)
+        text += std::to_string(i) + "," + std::to_string(i * 0.5) + "," + std::to_string(i % 977) + "\n";
+    ASSERT_GT(text.size(), 2u << 20);
+    terrain::SourcePoints sp = read_points(io_test::write_text("big.csv", text));
+    ASSERT_EQ(sp.points.size(), static_cast<size_t>(n));
+    for (int i = 0; i < n; ++i) {
+        ASSERT_EQ(sp.points[i].x, i);
+        ASSERT_EQ(sp.points[i].y, i * 0.5);
+        ASSERT_EQ(sp.points[i].z, i % 977);
+    }
+}
+
+TEST(Xyz, LastLineWithoutNewline) {
+    io_test::expect_xyz(read_points(io_test::write_text("a.xyz", "1 2 3\n4 5 6")), {{1, 2, 3}, {4, 5, 6}});
+}
