@@ -45,8 +45,35 @@ uint32_t PostLocator::locate(uint32_t post) {
         rng_ = rng_ * 1664525u + 1013904223u;
         const int i = crossable[(rng_ >> 16) % n];
         const uint32_t next = across(pm_, t, c[i], c[(i + 1) % 3]);
-        if (next == kNone) return kNone;  // walked off the border: the post is outside the mesh
+        if (next == kNone) return search(post);  // at a border of a non-convex domain: search instead
         t = next;
+    }
+    return search(post);
+}
+
+// Breadth-first search over triangles from the representative's star, for posts the walk cannot
+// reach straight (domains with concave borders or holes). Bounded: a post farther than that from
+// its representative is reported outside.
+uint32_t PostLocator::search(uint32_t post) {
+    const Vec3 q = pm_.original().positions[post];
+    std::vector<uint32_t> queue;
+    std::vector<uint32_t> seen;
+    for (uint32_t t : pm_.star(pm_.representative(post))) queue.push_back(t);
+    seen = queue;
+    for (size_t head = 0; head < queue.size() && head < 8192; ++head) {
+        const uint32_t t = queue[head];
+        const auto c = pm_.current_triangle(t);
+        bool inside = true;
+        for (int i = 0; i < 3; ++i)
+            if (signed_area2_xy(pm_.position(c[i]), pm_.position(c[(i + 1) % 3]), q) < 0) inside = false;
+        if (inside) return t;
+        for (int i = 0; i < 3; ++i) {
+            const uint32_t n = across(pm_, t, c[i], c[(i + 1) % 3]);
+            if (n != kNone && std::find(seen.begin(), seen.end(), n) == seen.end()) {
+                seen.push_back(n);
+                queue.push_back(n);
+            }
+        }
     }
     return kNone;
 }

@@ -25,6 +25,7 @@ public:
 
 private:
     uint32_t locate(uint32_t post);
+    uint32_t search(uint32_t post);
     bool still_valid(uint32_t post) const;
 
     const ProgressiveMesh& pm_;

@@ -71,6 +71,59 @@ std::string metadata_json(const TileId& t, const std::vector<std::vector<TileRan
     return nlohmann::json{{"available", levels}}.dump();
 }
 
+// Once u, v are quantised, several vertices can share one (u, v): where many long, thin
+// triangles cross a tile border within one quantum (coarse levels, fans from a full-resolution
+// border). Two tiles quantise their heights differently, so such a stack would read as a wall
+// along the seam. Merge each stack into its lowest vertex (heights come bit-identical from the
+// global mesh, so both neighbours pick the same one), drop triangles left without area (they cover
+// less than a quantum, far below the level's error), then drop unused vertices.
+void merge_coincident_vertices(QuantizedMeshTile& tile) {
+    const size_t n = tile.vertex_count();
+    std::map<uint32_t, uint32_t> at;  // (u << 16 | v) -> representative
+    std::vector<uint32_t> rep(n);
+    for (uint32_t i = 0; i < n; ++i) {
+        auto [it, fresh] = at.try_emplace((uint32_t(tile.u[i]) << 16) | tile.v[i], i);
+        if (!fresh && tile.h[i] < tile.h[it->second]) it->second = i;
+    }
+    for (uint32_t i = 0; i < n; ++i) rep[i] = at[(uint32_t(tile.u[i]) << 16) | tile.v[i]];
+    std::vector<uint32_t> kept;
+    kept.reserve(tile.indices.size());
+    for (size_t k = 0; k < tile.indices.size(); k += 3) {
+        const uint32_t a = rep[tile.indices[k]], b = rep[tile.indices[k + 1]], c = rep[tile.indices[k + 2]];
+        const long area = long(tile.u[b] - tile.u[a]) * (tile.v[c] - tile.v[a]) -
+                          long(tile.v[b] - tile.v[a]) * (tile.u[c] - tile.u[a]);
+        if (area > 0) kept.insert(kept.end(), {a, b, c});
+    }
+    tile.indices.swap(kept);
+    if (tile.indices.empty()) return;
+    // reorder_first_use puts the used vertices first; the rest go.
+    reorder_first_use(tile);
+    std::vector<uint8_t> used(n, 0);
+    for (uint32_t i : tile.indices) used[i] = 1;
+    size_t m = 0;
+    while (m < n && used[m]) ++m;
+    tile.u.resize(m);
+    tile.v.resize(m);
+    tile.h.resize(m);
+    if (tile.has_oct_normals) tile.oct_normals.resize(2 * m);
+    for (std::vector<uint32_t>* e : {&tile.west, &tile.south, &tile.east, &tile.north})
+        e->erase(std::remove_if(e->begin(), e->end(), [&](uint32_t i) { return i >= m; }), e->end());
+}
+
+// A tile whose data is smaller than one quantum in both directions: a flat quad over the tile at
+// the data's mean height, so an available tile always has a surface.
+QuantizedMeshTile placeholder_tile(const TileId& id, const std::vector<LonLatH>& data) {
+    double h = 0;
+    for (const LonLatH& v : data) h += v.height;
+    h /= double(std::max<size_t>(1, data.size()));
+    const GeoRect r = tile_rect(id);
+    const std::vector<LonLatH> corners = {{r.west, r.south, h}, {r.east, r.south, h}, {r.east, r.north, h}, {r.west, r.north, h}};
+    const Vec3 up = geodetic_to_ecef({0.5 * (r.west + r.east), 0.5 * (r.south + r.north), 1.0}) -
+                    geodetic_to_ecef({0.5 * (r.west + r.east), 0.5 * (r.south + r.north), 0.0});
+    const std::vector<Vec3> normals(4, up);
+    return make_tile(id, corners, {{0, 1, 2}, {0, 2, 3}}, &normals);
+}
+
 }  // namespace
 
 std::vector<TileRange> ranges_of(int z, std::vector<TileId> tiles) {
@@ -142,6 +195,8 @@ std::vector<TileId> cut_level_tiles(const ProgressiveMesh& pm, const LocalFrame&
             vnormals[i] = len > 0 ? n * (1.0 / len) : normals[src[0]];
         }
         QuantizedMeshTile tile = make_tile(id, verts, clipped.triangles, &vnormals);
+        merge_coincident_vertices(tile);
+        if (tile.indices.empty()) tile = placeholder_tile(id, verts);
         tile.has_watermask = true;
         tile.watermask = {0};  // all land
         tile.has_metadata = true;

@@ -347,6 +347,9 @@ bool is_first_use_order(const QuantizedMeshTile& tile) {
 
 void reorder_first_use(QuantizedMeshTile& t) {
     const size_t n = t.vertex_count();
+    if (t.v.size() != n || t.h.size() != n) throw std::invalid_argument("reorder_first_use: u, v, h arrays differ in length");
+    if (t.has_oct_normals && t.oct_normals.size() != 2 * n)
+        throw std::invalid_argument("reorder_first_use: oct_normals must hold 2 bytes per vertex");
     constexpr uint32_t kUnset = std::numeric_limits<uint32_t>::max();
     std::vector<uint32_t> new_of_old(n, kUnset);
     uint32_t next = 0;

@@ -44,6 +44,10 @@ struct ExtensionSet {
     bool metadata = false;
     bool operator==(const ExtensionSet&) const = default;
     static ExtensionSet all() { return {true, true, true}; }
+    // What to send: the extensions the client asked for that the layer has.
+    ExtensionSet operator&(const ExtensionSet& o) const {
+        return {octvertexnormals && o.octvertexnormals, watermask && o.watermask, metadata && o.metadata};
+    }
 };
 
 struct QuantizedMeshTile {
