@@ -4,8 +4,9 @@
 // (Hilbert curve) with the previous vertex as hint, each vertex carrying its input index.
 //
 // Memory: the triangulation costs about 136 bytes per point (a vertex of 40 B plus two faces of
-// 48 B); we add only a 4-byte index per point for the sort and the output triangles reserved at
-// their exact count, and build the output positions after the triangulation is freed.
+// 48 B); next to it live a 4-byte index per point for the sort (freed before extraction) and the
+// output triangles (24 B per point, reserved at their exact count); the output positions are
+// copied after the triangulation is freed. Measured peak on trinidad.nc: about 173 B per point.
 #include "terrain/triangulate/delaunay.h"
 
 #include <CGAL/Delaunay_triangulation_2.h>
@@ -47,7 +48,10 @@ struct IndexToPoint {
     }
 };
 
-double dist_xy(const Vec3& a, const Vec3& b) { return std::hypot(a.x - b.x, a.y - b.y); }
+double dist2_xy(const Vec3& a, const Vec3& b) {
+    const double dx = a.x - b.x, dy = a.y - b.y;
+    return dx * dx + dy * dy;
+}
 
 bool nearly_collinear(const std::vector<Vec3>& p) {
     double mx = 0, my = 0;
@@ -125,10 +129,10 @@ Mesh triangulate(const std::vector<Vec3>& enu, const TriangulateOptions& opt, Tr
                 const Vec3& p = enu[v->info()];
                 auto c = dt.incident_vertices(v), done = c;
                 do {
-                    if (!dt.is_infinite(c)) len.push_back(dist_xy(p, enu[c->info()]));
+                    if (!dt.is_infinite(c)) len.push_back(dist2_xy(p, enu[c->info()]));
                 } while (++c != done);
                 std::nth_element(len.begin(), len.begin() + len.size() / 2, len.end());
-                spacing[v->info()] = static_cast<float>(len[len.size() / 2]);
+                spacing[v->info()] = static_cast<float>(std::sqrt(len[len.size() / 2]));
             }
             std::vector<float> sorted(spacing);
             std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
@@ -136,10 +140,11 @@ Mesh triangulate(const std::vector<Vec3>& enu, const TriangulateOptions& opt, Tr
         }
         const double fixed_max = opt.max_edge_factor * opt.post_spacing;
         if (hole_rule && !local) stats.fixed_max_edge = fixed_max;
-        auto too_long = [&](uint32_t a, uint32_t b) {
-            const double d = dist_xy(enu[a], enu[b]);
-            if (!local) return d > fixed_max;
-            return d > opt.max_edge_factor * std::max<double>(spacing[a], spacing[b]);
+        auto too_long = [&](uint32_t a, uint32_t b) {  // squared lengths: no sqrt per edge
+            const double d2 = dist2_xy(enu[a], enu[b]);
+            if (!local) return d2 > fixed_max * fixed_max;
+            const double m = opt.max_edge_factor * std::max<double>(spacing[a], spacing[b]);
+            return d2 > m * m;
         };
 
         triangles.reserve(dt.number_of_faces());
