@@ -5,8 +5,9 @@
 
 namespace terrain {
 
-PostLocator::PostLocator(const ProgressiveMesh& pm)
+PostLocator::PostLocator(const ProgressiveMesh& pm, const std::vector<Vec3>* geographic)
     : pm_(pm),
+      geo_(geographic),
       tri_(pm.original().positions.size(), kNone),
       corners_(pm.original().positions.size()),
       err_(pm.original().positions.size(), 0.f) {}
@@ -88,8 +89,12 @@ uint32_t PostLocator::containing_triangle(uint32_t post) {
     }
     const auto c = pm_.current_triangle(t);
     corners_[post] = c;
-    const Vec3 a = pm_.position(c[0]), b = pm_.position(c[1]), d = pm_.position(c[2]);
-    const Vec3 q = pm_.original().positions[post];
+    auto at = [&](uint32_t node) {
+        const uint32_t leaf = pm_.node(node).position_leaf;
+        return geo_ ? (*geo_)[leaf] : pm_.original().positions[leaf];
+    };
+    const Vec3 a = at(c[0]), b = at(c[1]), d = at(c[2]);
+    const Vec3 q = geo_ ? (*geo_)[post] : pm_.original().positions[post];
     const double area = signed_area2_xy(a, b, d);
     const double wa = signed_area2_xy(q, b, d) / area, wb = signed_area2_xy(a, q, d) / area;
     const double z = wa * a.z + wb * b.z + (1 - wa - wb) * d.z;

@@ -16,7 +16,10 @@ namespace terrain {
 // for posts whose triangle has changed since.
 class PostLocator {
 public:
-    explicit PostLocator(const ProgressiveMesh& pm);
+    // With `geographic` (lon, lat, ellipsoidal height per original vertex), the error is the one
+    // of the surface as tiles serve it: heights interpolated linearly in lon/lat. Without it, in
+    // the mesh's own frame. (They differ by the frame's curvature drop under long triangles.)
+    explicit PostLocator(const ProgressiveMesh& pm, const std::vector<Vec3>* geographic = nullptr);
 
     // |z(post) - z(current surface at post's xy)|; -1 when the post is outside the mesh.
     double vertical_error(uint32_t post);
@@ -29,6 +32,7 @@ private:
     bool still_valid(uint32_t post) const;
 
     const ProgressiveMesh& pm_;
+    const std::vector<Vec3>* geo_;
     std::vector<uint32_t> tri_;                   // cached containing triangle per post
     std::vector<std::array<uint32_t, 3>> corners_;  // its corners when cached
     std::vector<float> err_;

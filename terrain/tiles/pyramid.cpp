@@ -258,7 +258,7 @@ PyramidResult build_pyramid(ProgressiveMesh& pm, const LocalFrame& frame, const 
 
     std::vector<uint32_t> posts(original.positions.size());
     for (uint32_t i = 0; i < posts.size(); ++i) posts[i] = i;
-    PostLocator locator(pm);
+    PostLocator locator(pm, &geo);
     for (int z = 0; z <= result.max_zoom; ++z) {
         if (options.progress) options.progress(double(z) / (result.max_zoom + 1), "tile");
         LevelReport report;

@@ -546,6 +546,17 @@ QuantizedMeshTile make_tile(const TileId& id, const std::vector<LonLatH>& vertic
         tile.v[i] = quantize(vertices[i].lat, r.south, r.north);
         tile.h[i] = quantize(vertices[i].height, qlo, qhi);
     }
+    // CesiumJS renders what the integers say: a triangle that collapses or flips on the 32767 grid
+    // would be a hole or a fold, so refuse it rather than write it.
+    for (size_t k = 0; k < triangles.size(); ++k) {
+        const Triangle& t = triangles[k];
+        const int64_t ua = tile.u[t[0]], va = tile.v[t[0]];
+        const int64_t area2 = (tile.u[t[1]] - ua) * (tile.v[t[2]] - va) - (tile.v[t[1]] - va) * (tile.u[t[2]] - ua);
+        if (area2 <= 0)
+            throw std::invalid_argument(where + "triangle " + std::to_string(k) +
+                                        " collapses or flips when quantised to the 0..32767 grid (vertices closer "
+                                        "than 1/32767 of the tile): simplify it away or use a deeper level");
+    }
     tile.indices.reserve(triangles.size() * 3);
     for (const Triangle& t : triangles) tile.indices.insert(tile.indices.end(), t.begin(), t.end());
 

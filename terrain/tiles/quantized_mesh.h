@@ -153,7 +153,8 @@ Vec3 oct_decode(uint8_t x, uint8_t y);
 // vertex and becomes the octvertexnormals extension.
 // Validates: id valid; every coordinate finite; vertices inside the rectangle within half a
 // quantisation step (then clamped onto it); triangle indices in range, three distinct vertices,
-// counter-clockwise (positive area) in lon/lat; normals count. Throws std::invalid_argument.
+// counter-clockwise (positive area) in lon/lat and still so on the quantised grid; normals count.
+// Throws std::invalid_argument.
 QuantizedMeshTile make_tile(const TileId& id, const std::vector<LonLatH>& vertices,
                             const std::vector<Triangle>& triangles, const std::vector<Vec3>* normals_ecef = nullptr);
 

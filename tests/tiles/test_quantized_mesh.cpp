@@ -372,7 +372,7 @@ TEST(QuantizedMesh, EncoderRejectsBadTiles) {
 TEST(QuantizedMesh, MakeTileValidates) {
     const TileId id{12, 1693, 2903};
     const GeoRect r = tile_rect(id);
-    const double cx = (r.west + r.east) / 2, cy = (r.south + r.north) / 2;
+    const double cx = (r.west + r.east) / 2;
     std::vector<LonLatH> v = {{r.west, r.south, 0}, {r.east, r.south, 1}, {cx, r.north, 2}};
     EXPECT_NO_THROW(make_tile(id, v, {{0, 1, 2}}));
     EXPECT_THROW(make_tile(id, v, {{0, 2, 1}}), std::invalid_argument);  // clockwise
@@ -387,12 +387,18 @@ TEST(QuantizedMesh, MakeTileValidates) {
     near[2].lat = r.north + (r.north - r.south) * 0.4 / 32767;
     const QuantizedMeshTile t = make_tile(id, near, {{0, 1, 2}});
     EXPECT_EQ(t.north.size(), 1u);
+    // Counter-clockwise in lon/lat but flat on the quantised grid: the third vertex is a tenth of a
+    // quantum off the line through the other two.
+    const double q = (r.north - r.south) / 32767;
+    std::vector<LonLatH> sliver = {{r.west, r.south + 100 * q, 0}, {r.east, r.south + 100 * q, 0}, {cx, r.south + 100.1 * q, 0}};
+    EXPECT_THROW(make_tile(id, sliver, {{0, 1, 2}}), std::invalid_argument);
+    sliver[2].lat = r.south + 101 * q;
+    EXPECT_NO_THROW(make_tile(id, sliver, {{0, 1, 2}}));
     std::vector<LonLatH> nan = v;
     nan[1].height = NAN;
     EXPECT_THROW(make_tile(id, nan, {{0, 1, 2}}), std::invalid_argument);
     std::vector<Vec3> normals(2);
     EXPECT_THROW(make_tile(id, v, {{0, 1, 2}}, &normals), std::invalid_argument);
-    (void)cy;
 }
 
 TEST(QuantizedMesh, GeodeticToEcefKnownPoints) {
