@@ -110,22 +110,13 @@ void ProgressiveMesh::grow_node_arrays(size_t n) {
 }
 
 void ProgressiveMesh::ensure_scratch(size_t n) const {
-    if (mark_a_.size() >= n) return;
-    const size_t m = std::max(n, mark_a_.size() * 3 / 2);
-    mark_a_.resize(m, 0);
-    mark_b_.resize(m, 0);
-    mark_f_.resize(m, 0);
-    out_third_.resize(m, kNone);
-    in_third_.resize(m, kNone);
-    cnt_a_.resize(m, 0);
-    cnt_b_.resize(m, 0);
+    if (ns_.size() >= n) return;
+    ns_.resize(std::max(n, ns_.size() * 3 / 2));
 }
 
 uint32_t ProgressiveMesh::next_stamp() const {
     if (++stamp_ == 0) {
-        std::fill(mark_a_.begin(), mark_a_.end(), 0);
-        std::fill(mark_b_.begin(), mark_b_.end(), 0);
-        std::fill(mark_f_.begin(), mark_f_.end(), 0);
+        for (NodeScratch& x : ns_) x.mark_a = x.mark_b = x.mark_f = 0;
         stamp_ = 1;
     }
     return stamp_;
@@ -319,8 +310,8 @@ void ProgressiveMesh::neighbours(uint32_t v, std::vector<uint32_t>& out) const {
     const uint32_t s = next_stamp();
     for (uint32_t t : star(v))
         for (uint32_t c : cur_[t])
-            if (c != v && mark_f_[c] != s) {
-                mark_f_[c] = s;
+            if (c != v && ns_[c].mark_f != s) {
+                ns_[c].mark_f = s;
                 out.push_back(c);
             }
 }
@@ -334,13 +325,13 @@ bool ProgressiveMesh::is_boundary(uint32_t v) const {
         const int i = corner_index(cur_[t], v);
         const uint32_t x = cur_[t][(i + 1) % 3], y = cur_[t][(i + 2) % 3];
         for (uint32_t c : {x, y})
-            if (mark_f_[c] != s) mark_f_[c] = s, cnt_a_[c] = 0;
-        cnt_a_[x]++;
-        cnt_a_[y]++;
+            if (ns_[c].mark_f != s) ns_[c].mark_f = s, ns_[c].cnt_a = 0;
+        ns_[x].cnt_a++;
+        ns_[y].cnt_a++;
     }
     for (uint32_t t : star(v))
         for (uint32_t c : cur_[t])
-            if (c != v && cnt_a_[c] == 1) return true;
+            if (c != v && ns_[c].cnt_a == 1) return true;
     return false;
 }
 
@@ -420,21 +411,21 @@ const char* ProgressiveMesh::check_fan(uint32_t centre, int& links) const {
         ++ntris;
         const uint32_t x = st.c[(i + 1) % 3], y = st.c[(i + 2) % 3];
         for (uint32_t v : {x, y})
-            if (mark_f_[v] != s) {
-                mark_f_[v] = s;
-                out_third_[v] = in_third_[v] = kNone;
+            if (ns_[v].mark_f != s) {
+                ns_[v].mark_f = s;
+                ns_[v].out3 = ns_[v].in3 = kNone;
                 ++nverts;
             }
-        if (out_third_[x] != kNone || in_third_[y] != kNone) why = "non-manifold edge";
-        out_third_[x] = y;
-        in_third_[y] = x;
+        if (ns_[x].out3 != kNone || ns_[y].in3 != kNone) why = "non-manifold edge";
+        ns_[x].out3 = y;
+        ns_[y].in3 = x;
     }
     if (!why)
         for (const ScratchTri& st : scratch_) {
             const int i = corner_index(st.c, centre);
             if (i < 0) continue;
             const uint32_t x = st.c[(i + 1) % 3];
-            if (out_third_[x] != kNone && out_third_[x] == in_third_[x]) {
+            if (ns_[x].out3 != kNone && ns_[x].out3 == ns_[x].in3) {
                 why = "duplicate face";
                 break;
             }
@@ -443,7 +434,7 @@ const char* ProgressiveMesh::check_fan(uint32_t centre, int& links) const {
     return why;
 }
 
-const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t reuse, bool geometry) const {
+const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t reuse, bool geometry, bool border_rule) const {
     const size_t nn = nodes_.size();
     if (from >= nn || to >= nn) return "no such node";
     if (from == to) return "same node";
@@ -457,11 +448,11 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
     for (uint32_t t : sf)
         for (uint32_t c : cur_[t])
             if (c != from) {
-                if (mark_a_[c] != sa) mark_a_[c] = sa, cnt_a_[c] = 0, nbr_a_.push_back(c);
-                if (cnt_a_[c] < 255) ++cnt_a_[c];
+                if (ns_[c].mark_a != sa) ns_[c].mark_a = sa, ns_[c].cnt_a = 0, nbr_a_.push_back(c);
+                if (ns_[c].cnt_a < 255) ++ns_[c].cnt_a;
             }
-    if (mark_a_[to] != sa) return "not adjacent";
-    const int ne = cnt_a_[to];
+    if (ns_[to].mark_a != sa) return "not adjacent";
+    const int ne = ns_[to].cnt_a;
     if (ne > 2) return "non-manifold edge";
     int k = 0;
     for (uint32_t t : sf) {
@@ -481,25 +472,25 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
     for (uint32_t t : st)
         for (uint32_t c : cur_[t])
             if (c != to) {
-                if (mark_b_[c] != sb) {
-                    mark_b_[c] = sb, cnt_b_[c] = 0, nbr_b_.push_back(c);
-                    if (c != from && mark_a_[c] == sa) ++common;
+                if (ns_[c].mark_b != sb) {
+                    ns_[c].mark_b = sb, ns_[c].cnt_b = 0, nbr_b_.push_back(c);
+                    if (c != from && ns_[c].mark_a == sa) ++common;
                 }
-                if (cnt_b_[c] < 255) ++cnt_b_[c];
+                if (ns_[c].cnt_b < 255) ++ns_[c].cnt_b;
             }
     if (common != ne) return "link condition";
     bool from_border = false, to_border = false;
     uint32_t border_nb[3] = {kNone, kNone, kNone};
     int nborder = 0;
     for (uint32_t x : nbr_a_)
-        if (cnt_a_[x] == 1) {
+        if (ns_[x].cnt_a == 1) {
             from_border = true;
             if (nborder < 3) border_nb[nborder] = x;
             ++nborder;
         }
-    for (uint32_t x : nbr_b_) to_border |= cnt_b_[x] == 1;
+    for (uint32_t x : nbr_b_) to_border |= ns_[x].cnt_b == 1;
     if (ne == 2 && from_border && to_border) return "interior edge between border vertices (would pinch)";
-    if (geometry && kind_ == SurfaceKind::terrain && from_border) {
+    if (border_rule && kind_ == SurfaceKind::terrain && from_border) {
         if (ne != 1) return "border vertex would leave the border";
         if (nborder != 2) return "non-manifold border vertex";
         const uint32_t w = border_nb[0] == to ? border_nb[1] : border_nb[0];
@@ -621,7 +612,7 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
     int np = 0;
     for (uint32_t t : star(p))
         for (uint32_t c : cur_[t])
-            if (c != p && mark_a_[c] != sp) mark_a_[c] = sp, ++np;
+            if (c != p && ns_[c].mark_a != sp) ns_[c].mark_a = sp, ++np;
     const int links_p = np - int(star(p).size());
     int la = 0, lb = 0;
     why = check_fan(a, la);
@@ -634,7 +625,7 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
 }
 
 std::string ProgressiveMesh::why_not_collapse(uint32_t from, uint32_t to) const {
-    const char* why = check_collapse(from, to, kNone, true);
+    const char* why = check_collapse(from, to, kNone, true, true);
     return why ? why : "";
 }
 
@@ -649,7 +640,7 @@ std::string ProgressiveMesh::why_not_recollapse(uint32_t p) const {
     if (visible_[p]) return "visible";
     const uint32_t a = nodes_[p].child[0], b = nodes_[p].child[1];
     if (nodes_[a].parent != p || nodes_[b].parent != p) return "children belong to another node";
-    const char* why = check_collapse(a, b, p, true);
+    const char* why = check_collapse(a, b, p, true, true);
     return why ? why : "";
 }
 
@@ -669,7 +660,6 @@ void ProgressiveMesh::apply_collapse(uint32_t from, uint32_t to, uint32_t q) {
     nq.leaf_box = box_union(nodes_[from].leaf_box, nodes_[to].leaf_box);
     nq.error = 0;
     err_valid_[q] = 0;
-    forced_[q] = 0;
     for (int j = 0; j < 2; ++j) {
         const uint32_t t = e_tris_[j];
         if (t == kNone) continue;
@@ -734,7 +724,7 @@ void ProgressiveMesh::apply_expand(uint32_t p) {
 }
 
 uint32_t ProgressiveMesh::collapse(uint32_t from, uint32_t to) {
-    if (check_collapse(from, to, kNone, true)) return kNone;
+    if (check_collapse(from, to, kNone, true, true)) return kNone;
     const uint32_t q = uint32_t(nodes_.size());
     apply_collapse(from, to, q);
     return q;
@@ -824,13 +814,13 @@ bool ProgressiveMesh::expand_transaction(uint32_t node) {
     if (!ok) {
         for (auto it = log.rbegin(); it != log.rend(); ++it) {
             const uint32_t p = *it;
-            if (check_collapse(nodes_[p].child[0], nodes_[p].child[1], p, false))
+            if (check_collapse(nodes_[p].child[0], nodes_[p].child[1], p, false, false))
                 throw std::logic_error("progressive mesh: cannot undo an expansion");
             apply_collapse(nodes_[p].child[0], nodes_[p].child[1], p);
         }
     } else {
         for (uint32_t x : log)
-            if (x != node) forced_[x] = 1;
+            if (x != node && !forced_[x]) forced_[x] = 1, forced_list_.push_back(x);
     }
     for (uint32_t t : touched) tx_flag_[t] = 0;
     return ok;
@@ -908,8 +898,8 @@ void ProgressiveMesh::collect_region(const XYBox& region, std::vector<uint32_t>&
             const size_t c = size_t(j) * grid_nx_ + size_t(i);
             for (uint32_t k = cell_off_[c]; k < cell_off_[c + 1]; ++k) {
                 const uint32_t r = representative(cell_leaves_[k]);
-                if (r != kNone && mark_b_[r] != s) {
-                    mark_b_[r] = s;
+                if (r != kNone && ns_[r].mark_b != s) {
+                    ns_[r].mark_b = s;
                     out.push_back(r);
                 }
             }
@@ -956,6 +946,14 @@ size_t ProgressiveMesh::coarsen(const XYBox& region, double max_error) {
         for (uint32_t p : retry)
             if (wanted(p)) work.push_back(p);
         retry.clear();
+        // the nodes force_expand opened to make room, wherever they are
+        size_t keep = 0;
+        for (uint32_t p : forced_list_)
+            if (p < nodes_.size() && forced_[p] && !visible_[p]) {
+                forced_list_[keep++] = p;
+                if (wanted(p)) work.push_back(p);
+            }
+        forced_list_.resize(keep);
         std::sort(work.begin(), work.end());
         work.erase(std::unique(work.begin(), work.end()), work.end());
         while (!work.empty()) {
@@ -984,9 +982,10 @@ size_t ProgressiveMesh::coarsen(const XYBox& region, double max_error) {
     return ops;
 }
 
-// The mirror of expand_transaction for coarsen: recollapse the refused candidates (and the ones
-// they make possible) checking topology only, then undo the latest recollapses, in exact reverse
-// order (always legal), until no triangle is flipped or degenerate. Returns the recollapses kept.
+// The mirror of expand_transaction for coarsen, one candidate at a time: recollapse it checking
+// topology (and the terrain border rule) only; while triangles are flipped or degenerate,
+// recollapse the wanted parents of their corners too. If that does not end in a valid mesh within a
+// small bound, undo it all in exact reverse order (always legal). Returns the recollapses kept.
 size_t ProgressiveMesh::coarsen_transaction(const std::vector<uint32_t>& candidates, const XYBox& region, double limit) {
     if (tx_flag_.size() < cur_.size()) {
         tx_flag_.resize(cur_.size(), 0);
@@ -998,51 +997,83 @@ size_t ProgressiveMesh::coarsen_transaction(const std::vector<uint32_t>& candida
         return visible_[a] && visible_[b] && nodes_[a].parent == p && nodes_[b].parent == p &&
                (forced_[p] || nodes_[p].leaf_box.intersects(region));
     };
-    std::vector<uint32_t> work(candidates), log, touched, nb;
-    size_t nbad = 0, budget = kTxBudget;
-    auto touch = [&](uint32_t t) {
-        if (!(tx_flag_[t] & 1)) {
-            tx_flag_[t] = 1;
-            tx_start_[t] = cur_[t];
-            touched.push_back(t);
-        }
-    };
-    auto evaluate = [&](uint32_t t) {
-        const bool good = !alive_[t] || triangle_ok(t, cur_[t], &tx_start_[t]);
-        const uint8_t f = tx_flag_[t];
-        if (good && (f & 2)) tx_flag_[t] &= uint8_t(~2), --nbad;
-        if (!good && !(f & 2)) tx_flag_[t] |= 2, ++nbad;
-    };
-    while (!work.empty() && budget--) {
-        const uint32_t p = work.back();
-        work.pop_back();
-        if (!wanted(p) || check_collapse(nodes_[p].child[0], nodes_[p].child[1], p, false)) continue;
-        for (const ScratchTri& st : scratch_) touch(st.t);
-        for (uint32_t t : e_tris_)
-            if (t != kNone) touch(t);
-        apply_collapse(nodes_[p].child[0], nodes_[p].child[1], p);
-        log.push_back(p);
-        for (const ScratchTri& st : scratch_) evaluate(st.t);
-        for (uint32_t t : nodes_[p].side)
-            if (t != kNone) evaluate(t);
-        if (wanted(nodes_[p].parent)) work.push_back(nodes_[p].parent);
-        neighbours(p, nb);
-        for (uint32_t y : nb)
-            if (wanted(nodes_[y].parent)) work.push_back(nodes_[y].parent);
-    }
-    while (nbad > 0 && !log.empty()) {
-        const uint32_t p = log.back();
-        log.pop_back();
-        if (check_expand(p, nullptr, false)) throw std::logic_error("progressive mesh: cannot undo a collapse");
-        apply_expand(p);
-        for (const ScratchTri& st : scratch_) evaluate(st.t);
-    }
-    for (uint32_t t : touched) tx_flag_[t] = 0;
+    std::vector<uint32_t> stack, log, touched, nb;
     size_t kept = 0;
-    for (uint32_t p : log) {
-        forced_[p] = 0;
-        if (limit < INFINITY && visible_[p] && collapse_error(p) > limit && expand(p)) continue;
-        ++kept;
+    for (uint32_t cand : candidates) {
+        if (!wanted(cand)) continue;
+        stack.assign(1, cand);
+        log.clear();
+        touched.clear();
+        size_t nbad = 0, budget = 1024;
+        auto touch = [&](uint32_t t) {
+            if (!(tx_flag_[t] & 1)) {
+                tx_flag_[t] = 1;
+                tx_start_[t] = cur_[t];
+                touched.push_back(t);
+            }
+        };
+        auto evaluate = [&](uint32_t t) {
+            const bool good = !alive_[t] || triangle_ok(t, cur_[t], &tx_start_[t]);
+            const uint8_t f = tx_flag_[t];
+            if (good && (f & 2)) tx_flag_[t] &= uint8_t(~2), --nbad;
+            if (!good && !(f & 2)) tx_flag_[t] |= 2, ++nbad;
+        };
+        bool ok = false;
+        while (budget) {
+            while (!stack.empty() && budget) {
+                const uint32_t p = stack.back();
+                stack.pop_back();
+                --budget;
+                if (!wanted(p)) continue;
+                if (check_collapse(nodes_[p].child[0], nodes_[p].child[1], p, false, true)) {
+                    // topologically blocked (e.g. link condition): try again after the neighbours close
+                    if (stack.size() > 4096) continue;
+                    const size_t before = stack.size();
+                    for (uint32_t c : nodes_[p].child) {
+                        neighbours(c, nb);
+                        for (uint32_t y : nb)
+                            if (wanted(parent_[y]) && parent_[y] != p) stack.push_back(parent_[y]);
+                    }
+                    if (stack.size() > before) stack.insert(stack.begin() + before, p);
+                    continue;
+                }
+                for (const ScratchTri& st : scratch_) touch(st.t);
+                for (uint32_t t : e_tris_)
+                    if (t != kNone) touch(t);
+                apply_collapse(nodes_[p].child[0], nodes_[p].child[1], p);
+                log.push_back(p);
+                for (const ScratchTri& st : scratch_) evaluate(st.t);
+                for (uint32_t t : nodes_[p].side)
+                    if (t != kNone) evaluate(t);
+                if (nbad == 0) break;
+            }
+            if (log.empty()) break;
+            if (nbad == 0) {
+                ok = true;
+                break;
+            }
+            for (uint32_t t : touched)
+                if (tx_flag_[t] & 2)
+                    for (uint32_t c : cur_[t]) {
+                        if (wanted(parent_[c])) stack.push_back(parent_[c]);
+                        neighbours(c, nb);
+                        for (uint32_t y : nb)
+                            if (wanted(parent_[y])) stack.push_back(parent_[y]);
+                    }
+            if (stack.empty()) break;
+        }
+        if (ok && limit < INFINITY)
+            for (uint32_t p : log)
+                if (visible_[p] && collapse_error(p) > limit) ok = false;
+        if (!ok)
+            for (auto it = log.rbegin(); it != log.rend(); ++it) {
+                if (check_expand(*it, nullptr, false)) throw std::logic_error("progressive mesh: cannot undo a collapse");
+                apply_expand(*it);
+            }
+        else
+            for (uint32_t p : log) forced_[p] = 0;
+        if (ok) kept += log.size();
+        for (uint32_t t : touched) tx_flag_[t] = 0;
     }
     return kept;
 }

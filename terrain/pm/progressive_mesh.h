@@ -146,7 +146,7 @@ private:
     ProgressiveMesh() = default;
 
     // checks; fill scratch_ with the new corner sets; return nullptr when legal
-    const char* check_collapse(uint32_t from, uint32_t to, uint32_t reuse, bool geometry) const;
+    const char* check_collapse(uint32_t from, uint32_t to, uint32_t reuse, bool geometry, bool border_rule) const;
     const char* check_expand(uint32_t p, std::vector<uint32_t>* blockers, bool geometry) const;
     const char* check_fan(uint32_t centre, int& links) const;
     bool triangle_ok(uint32_t t, const std::array<uint32_t, 3>& after, const std::array<uint32_t, 3>* before) const;
@@ -183,6 +183,7 @@ private:
     std::vector<uint32_t> pool_;
     std::vector<std::vector<uint32_t>> free_blocks_;
     std::vector<uint8_t> err_valid_, forced_;
+    std::vector<uint32_t> forced_list_;  // nodes with forced_ set (may hold stale entries)
     std::vector<uint8_t> tx_flag_;                    // per triangle, during expand_transaction
     std::vector<std::array<uint32_t, 3>> tx_start_;
     size_t face_count_ = 0, carrying_count_ = 0;
@@ -194,8 +195,11 @@ private:
 
     // scratch, reused by every operation (mutable: the checks are const and fill it)
     mutable std::vector<ScratchTri> scratch_;
-    mutable std::vector<uint32_t> mark_a_, mark_b_, mark_f_, out_third_, in_third_;
-    mutable std::vector<uint8_t> cnt_a_, cnt_b_;
+    struct NodeScratch {  // per node, one cache line for all the marks a check touches
+        uint32_t mark_a = 0, mark_b = 0, mark_f = 0, out3 = kNone, in3 = kNone;
+        uint8_t cnt_a = 0, cnt_b = 0;
+    };
+    mutable std::vector<NodeScratch> ns_;
     mutable std::vector<uint32_t> nbr_a_, nbr_b_, tmp_, tmp2_;
     mutable uint32_t stamp_ = 0;
     mutable uint32_t q_id_ = kNone, q_leaf_ = kNone;  // the not-yet-created collapse node during a check
