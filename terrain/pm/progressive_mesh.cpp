@@ -410,26 +410,17 @@ const char* ProgressiveMesh::check_fan(uint32_t centre, int& links) const {
         if (i < 0) continue;
         ++ntris;
         const uint32_t x = st.c[(i + 1) % 3], y = st.c[(i + 2) % 3];
-        for (uint32_t v : {x, y})
-            if (ns_[v].mark_f != s) {
-                ns_[v].mark_f = s;
-                ns_[v].out3 = ns_[v].in3 = kNone;
-                ++nverts;
-            }
-        if (ns_[x].out3 != kNone || ns_[y].in3 != kNone) why = "non-manifold edge";
-        ns_[x].out3 = y;
-        ns_[y].in3 = x;
+        NodeScratch &nx = ns_[x], &ny = ns_[y];
+        if (nx.mark_f != s) nx.mark_f = s, nx.out3 = nx.in3 = kNone, ++nverts;
+        if (ny.mark_f != s) ny.mark_f = s, ny.out3 = ny.in3 = kNone, ++nverts;
+        if (nx.out3 != kNone || ny.in3 != kNone) why = "non-manifold edge";
+        // the triangle across edge centre-x (x->centre) must not have y as third corner, nor the
+        // one across centre-y (centre->y) x: that would be the same face twice
+        else if (nx.in3 == y || ny.out3 == x) why = "duplicate face";
+        nx.out3 = y;
+        ny.in3 = x;
+        if (why) break;
     }
-    if (!why)
-        for (const ScratchTri& st : scratch_) {
-            const int i = corner_index(st.c, centre);
-            if (i < 0) continue;
-            const uint32_t x = st.c[(i + 1) % 3];
-            if (ns_[x].out3 != kNone && ns_[x].out3 == ns_[x].in3) {
-                why = "duplicate face";
-                break;
-            }
-        }
     links = nverts - ntris;
     return why;
 }
@@ -445,24 +436,26 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
     // one-ring of `from` with the number of triangles on each edge from-x
     const uint32_t sa = next_stamp();
     nbr_a_.clear();
-    for (uint32_t t : sf)
-        for (uint32_t c : cur_[t])
+    int ne = 0;
+    for (uint32_t t : sf) {
+        const auto& cc = cur_[t];
+        bool has_to = false;
+        uint32_t third = kNone;
+        for (uint32_t c : cc)
             if (c != from) {
                 if (ns_[c].mark_a != sa) ns_[c].mark_a = sa, ns_[c].cnt_a = 0, nbr_a_.push_back(c);
                 if (ns_[c].cnt_a < 255) ++ns_[c].cnt_a;
+                if (c == to) has_to = true;
+                else third = c;
             }
-    if (ns_[to].mark_a != sa) return "not adjacent";
-    const int ne = ns_[to].cnt_a;
-    if (ne > 2) return "non-manifold edge";
-    int k = 0;
-    for (uint32_t t : sf) {
-        const int i = corner_index(cur_[t], to);
-        if (i < 0) continue;
-        e_tris_[k] = t;
-        const auto& c = cur_[t];
-        e_third_[k] = c[0] != from && c[0] != to ? c[0] : c[1] != from && c[1] != to ? c[1] : c[2];
-        ++k;
+        if (has_to) {
+            if (ne >= 2) return "non-manifold edge";
+            e_tris_[ne] = t;
+            e_third_[ne] = third;
+            ++ne;
+        }
     }
+    if (ne == 0) return "not adjacent";
     if (ne == 1) e_tris_[1] = e_third_[1] = kNone;
     if (ne == 2 && e_third_[0] == e_third_[1]) return "non-manifold edge";
     // link condition: the common neighbours of from and to are exactly the edge's third corners

@@ -105,7 +105,18 @@ std::string check_current(const ProgressiveMesh& pm, long chi0) {
         const Vec3 n = face_normal(m, t);
         if (!(dot(n, n) > 0)) return "degenerate face";
     }
-    if (pm.kind() == SurfaceKind::terrain && count_non_ccw_xy(m) != 0) return "triangle not counter-clockwise in xy";
+    if (pm.kind() == SurfaceKind::terrain) {
+        if (count_non_ccw_xy(m) != 0) return "triangle not counter-clockwise in xy";
+        // the covered xy domain never changes: no post falls outside, no overlap
+        auto area = [](const Mesh& mm) {
+            double a = 0;
+            for (const Triangle& t : mm.triangles)
+                a += signed_area2_xy(mm.positions[t[0]], mm.positions[t[1]], mm.positions[t[2]]);
+            return a;
+        };
+        const double a0 = area(pm.original()), a1 = area(m);
+        if (std::abs(a1 - a0) > 1e-9 * a0) return "covered area changed: " + std::to_string(a1) + " vs " + std::to_string(a0);
+    }
     return "";
 }
 
