@@ -1,10 +1,12 @@
 // Property and scenario tests of the collapse-tree progressive mesh (paper sections III.A-C).
 // Every check of the current mesh uses the independent validators of terrain/mesh/mesh.h.
 #include <gtest/gtest.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -546,6 +548,22 @@ TEST(ProgressiveMesh, SaveLoadRoundTripAndCorruptFiles) {
     write_all(bad, version);
     EXPECT_NE(load_error(bad).find("version"), std::string::npos) << load_error(bad);
     EXPECT_NE(load_error(temp_path("does_not_exist.tlpm")).find("cannot open"), std::string::npos);
+    // a well-formed file (good checksum) whose cut is not a cut: make an invisible leaf visible
+    {
+        const size_t nv = pm.original().vertex_count(), nt = pm.original().triangles.size(), nn = pm.node_count();
+        uint32_t hidden = kNone;
+        for (uint32_t v = 0; v < nv && hidden == kNone; ++v)
+            if (!pm.is_visible(v)) hidden = v;
+        ASSERT_NE(hidden, kNone);
+        std::vector<char> cut = bytes;
+        const size_t vis_at = 24 + nv * 24 + nt * 12 + nn * 60;
+        ASSERT_EQ(vis_at + nn + 4, cut.size());
+        cut[vis_at + hidden] = 1;
+        const uint32_t crc = uint32_t(crc32(0L, reinterpret_cast<const Bytef*>(cut.data()), uInt(cut.size() - 4)));
+        std::memcpy(cut.data() + cut.size() - 4, &crc, 4);
+        write_all(bad, cut);
+        EXPECT_NE(load_error(bad).find("inconsistent cut"), std::string::npos) << load_error(bad);
+    }
     std::remove(path.c_str());
     std::remove(bad.c_str());
 }
