@@ -114,7 +114,7 @@ public:
     // ET(v) of the paper: the distance between the tree's leaves (original vertices) and the current
     // star of v. terrain: max |dz| of each leaf against the star triangle containing it in xy (a leaf
     // outside the star's footprint, possible after neighbours moved, is measured against the plane
-    // of the star triangle nearest to it in xy); general: max 3D distance from each leaf to the star.
+    // of the star triangle it is least outside of, in barycentric terms); general: max 3D distance from each leaf to the star.
     // 0 for a leaf. Computed lazily (it visits every leaf of the tree) and cached in node(v).error
     // until v's star changes. Meaningful for visible nodes.
     double collapse_error(uint32_t node);
@@ -124,8 +124,11 @@ public:
     // vertices); coarsen collapses back inside the region while the new ET stays <= max_error.
     // Cost follows the number of touched trees, not the mesh size. Return the operations made.
     // The trees are found through a uniform xy grid over the original vertices: the cells of the
-    // region grown by one cell, each leaf there mapped to its representative. coarsen also
-    // re-collapses the neighbours that refine force-expanded (they are flagged) when the error allows.
+    // region grown by one cell, each leaf there mapped to its representative. coarsen only
+    // re-collapses recorded nodes (recollapse, same ids): the parents of visible nodes in the region
+    // whose leaf_box touches it, and every node that force_expand opened to make room (flagged,
+    // wherever it is). A recollapse that would flip a triangle is tried as a small transaction that
+    // also closes the neighbours' parents; if that does not end valid it is undone.
     size_t refine(const XYBox& region, double max_error);
     size_t coarsen(const XYBox& region, double max_error);
 
