@@ -61,8 +61,9 @@ public:
             const Entry e = heap_.back();
             heap_.pop_back();
             if (!pm_.is_visible(e.from) || !pm_.is_visible(e.to)) continue;
-            const bool border = pm_.is_boundary_edge(e.from, e.to);
             const size_t left = pm_.face_count() - goal;
+            // Only the last two faces care which kind of collapse comes next.
+            const bool border = left <= 2 ? pm_.is_boundary_edge(e.from, e.to) : false;
             if (left == 1 && !border) continue;  // would overshoot by one
             if (left == 2 && border && interior_finish) continue;
             if (!pm_.why_not_collapse(e.from, e.to).empty()) {
@@ -70,6 +71,7 @@ public:
                 push_other_direction(e);
                 continue;
             }
+            const size_t faces_before = pm_.face_count();
             const uint32_t node = pm_.collapse(e.from, e.to);
             if (node == kNone) {
                 block(e);
@@ -77,7 +79,7 @@ public:
                 continue;
             }
             ++r.collapses;
-            if (border) border_nodes_.push_back(node);
+            if (left <= 2 ? border : pm_.face_count() + 1 == faces_before) border_nodes_.push_back(node);
             rescanned = false;
             cost_.collapsed(pm_, node, e.from, e.to);
             after_collapse(node, e.from, e.to);
