@@ -193,7 +193,7 @@ void random_run(ProgressiveMesh& pm, uint64_t seed, RandomRun run) {
     const auto original = canonical_set(pm.original().triangles);
     std::mt19937_64 rng(seed);
     std::vector<uint32_t> nb;
-    int made = 0, refused = 0, expanded = 0, forced = 0, step = 0;
+    int made = 0, refused = 0, expanded = 0, forced = 0, forced_blocked = 0, step = 0;
     for (int i = 0; i < run.collapses; ++i, ++step) {
         if (try_random_collapse(pm, rng, nb)) ++made;
         else ++refused;
@@ -222,7 +222,18 @@ void random_run(ProgressiveMesh& pm, uint64_t seed, RandomRun run) {
                     EXPECT_EQ(pm.face_count(), faces);
                 }
             } else {
-                forced += pm.force_expand(p);
+                const bool blocked = !pm.why_not_expand(p).empty();
+                const size_t vis = pm.visible_count();
+                const bool ok = pm.force_expand(p);
+                forced += ok;
+                if (blocked && ok) ++forced_blocked;
+                if (ok) {
+                    EXPECT_FALSE(pm.is_visible(p));
+                } else {  // a failed force_expand changes nothing
+                    EXPECT_EQ(pm.face_count(), faces);
+                    EXPECT_EQ(pm.visible_count(), vis);
+                    EXPECT_TRUE(pm.is_visible(p));
+                }
             }
         }
         if (step % run.check_every == 0) {
@@ -230,6 +241,11 @@ void random_run(ProgressiveMesh& pm, uint64_t seed, RandomRun run) {
         }
     }
     ASSERT_EQ(check_current(pm, chi0), "");
+    std::fprintf(stderr, "collapses %d, expansions %d, force_expands %d (%d of them past a refused expand)\n", made,
+                 expanded, forced, forced_blocked);
+    if (run.mixed > 0) {
+        EXPECT_GT(forced_blocked, 0) << "force_expand was never needed: the test does not exercise it";
+    }
     EXPECT_GT(made, run.collapses / 3);
     if (run.mixed > 0) {
         EXPECT_GT(expanded + forced, run.mixed / 20);
