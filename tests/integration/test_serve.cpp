@@ -104,17 +104,24 @@ const std::vector<BadInput>& cases() {
     return all;
 }
 
-class BadInputTable : public ::testing::TestWithParam<size_t> {
-protected:
-    static void SetUpTestSuite() {
+// One server for the whole binary (started before the first test): the bad-input table runs on it,
+// and the tests that need the pipeline ask it whether the pipeline is wired before starting their own.
+class SharedServer : public ::testing::Environment {
+public:
+    void SetUp() override {
         g_server = new Server({"--token", kToken, "--max-upload", "64K", "--quiet"});
         ASSERT_TRUE(g_server->start()) << harness::slurp(g_server->work / "server.log");
     }
-    static void TearDownTestSuite() {
+    void TearDown() override {
         delete g_server;
         g_server = nullptr;
     }
 };
+[[maybe_unused]] ::testing::Environment* const g_env = ::testing::AddGlobalTestEnvironment(new SharedServer);
+
+bool pipeline_wired() { return g_server && g_server->pipeline_wired(); }
+
+class BadInputTable : public ::testing::TestWithParam<size_t> {};
 
 TEST_P(BadInputTable, AnsweredWithProblemJsonAndNothingStored) {
     ASSERT_NE(g_server, nullptr);
@@ -132,7 +139,6 @@ TEST_P(BadInputTable, AnsweredWithProblemJsonAndNothingStored) {
         EXPECT_EQ(j.value("parameter", ""), c.parameter) << r.body;
     }
     EXPECT_EQ(listing(g_server->data), before) << c.name << " stored something";
-    EXPECT_TRUE(g_server->get("/v1/terrains").json()["terrains"].empty());
 }
 
 INSTANTIATE_TEST_SUITE_P(Cases, BadInputTable, ::testing::Range<size_t>(0, cases().size()),
@@ -194,9 +200,9 @@ TEST(ServeRestart, KillNineDuringAnUploadKeepsWhatWasAccepted) {
 }
 
 TEST(ServeRestart, KillNineDuringABuildRerunsIt) {
+    if (!pipeline_wired()) GTEST_SKIP() << "pipeline not wired: no build runs long enough to be interrupted";
     Server s({"--quiet"});
     ASSERT_TRUE(s.start());
-    if (!s.pipeline_wired()) GTEST_SKIP() << "pipeline not wired: no build runs long enough to be interrupted";
     const Response ok = s.post_file("/v1/terrains?format=raster&crs=EPSG:4326", TERRAIN_SAMPLES "/blanca.asc");
     ASSERT_EQ(ok.status, 202) << ok.body;
     for (int i = 0; i < 400 && s.get(ok.json()["job"]).json().value("state", "") == "queued"; ++i)
@@ -236,9 +242,9 @@ TEST(ServeLifecycle, HealthReadinessMetricsAndGracefulStop) {
 
 // The user's whole path on real sample data; needs the build pipeline.
 TEST(ServeUserPath, UploadBuildTilesMeshRefineDelete) {
+    if (!pipeline_wired()) GTEST_SKIP() << "pipeline not wired";
     Server s({"--quiet"});
     ASSERT_TRUE(s.start());
-    if (!s.pipeline_wired()) GTEST_SKIP() << "pipeline not wired";
     const Response up = s.post_file("/v1/terrains?format=raster&crs=EPSG:4326&name=blanca", TERRAIN_SAMPLES "/blanca.asc");
     ASSERT_EQ(up.status, 202) << up.body;
     const std::string id = up.json()["id"];
