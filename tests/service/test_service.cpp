@@ -8,7 +8,9 @@
 #include <thread>
 
 #include "api/routes.h"
+#include "api/problem.h"
 #include "api/upload_probe.h"
+#include "api/validate.h"
 #include "service/http_server.h"
 #include "service/service.h"
 #include "test_util.h"
@@ -337,6 +339,42 @@ TEST_F(ServiceTest, MetricsCountJobsAndTiles) {
     EXPECT_NE(m->body.find("terrain_tiles_served_total 2"), std::string::npos);
     EXPECT_NE(m->body.find("terrain_tile_cache_requests_total{result=\"hit\"} 1"), std::string::npos);
     EXPECT_NE(m->body.find("terrain_terrains{state=\"ready\"} 1"), std::string::npos);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(Crs, CodesAreLookedUpInTheProjDatabase) {
+    EXPECT_NO_THROW(validate_crs_with_proj("EPSG:4326"));
+    EXPECT_NO_THROW(validate_crs_with_proj("EPSG:3645"));       // NAD83(NSRS2007) / Oregon North (ft), Haystack_Rock.las
+    EXPECT_NO_THROW(validate_crs_with_proj("EPSG:3645+5703"));  // + NAVD88 height
+    for (const char* bad : {"EPSG:999999", "EPSG:5703", "EPSG:4326+4326", "EPSG:12x"}) {
+        try {
+            validate_crs_with_proj(bad);
+            ADD_FAILURE() << bad << " accepted";
+        } catch (const terrain::api::ApiError& e) {
+            EXPECT_EQ(e.status, 400) << bad;
+            EXPECT_EQ(e.parameter, "crs") << bad;
+        }
+    }
+}
+
+TEST_F(ServiceTest, ExtensionHookCutsTilesPerAcceptHeader) {
+    Pipeline p = fx.pipeline();
+    p.ops.select_extensions = [](const std::string& stored, const std::set<std::string>& ext) {
+        return gzip(terrain::api::gunzip(stored) + " +" + terrain::api::extensions_key(ext));
+    };
+    start(p);
+    const json accepted = upload("format=xyz&crs=EPSG:4326", kXyz);
+    ASSERT_EQ(wait_job(accepted["job"])["state"], "done");
+    const std::string path = "/v1/terrains/" + accepted["id"].get<std::string>() + "/0/1/0.terrain";
+    auto with = client().Get(path, {{"Accept", "application/vnd.quantized-mesh;extensions=octvertexnormals-metadata"},
+                                    {"Accept-Encoding", "gzip"}});
+    auto without = client().Get(path, {{"Accept", "*/*"}, {"Accept-Encoding", "gzip"}});
+    EXPECT_EQ(terrain::api::gunzip(with->body), "fake tile: base 0/1/0 +metadata-octvertexnormals");
+    EXPECT_EQ(terrain::api::gunzip(without->body), "fake tile: base 0/1/0 +");
+    EXPECT_NE(with->get_header_value("ETag"), without->get_header_value("ETag"));
 }
 
 }  // namespace
