@@ -23,9 +23,12 @@ namespace terrain {
 namespace {
 
 // Relative area below which a new triangle counts as degenerate (twice the area against the
-// squared longest edge). Original triangles are exempt (only their sign is checked), so a sliver of
-// the input can always be restored.
-constexpr double kAreaEps = 1e-14;
+// squared longest edge, about its height over its length). Original triangles are exempt (only
+// their sign is checked), so a sliver of the input can always be restored. Grid posts are often
+// exactly collinear; rounding leaves such triangles a relative area near 1e-14, so the threshold
+// must sit well above it, or slivers with no defined plane enter the mesh (point location and
+// interpolation inside them return garbage heights).
+constexpr double kAreaEps = 1e-9;
 // Collinearity tolerance for removing a border vertex of a terrain: |cross| <= eps * (l1^2 + l2^2).
 constexpr double kCollinearEps = 1e-9;
 constexpr size_t kTxBudget = 1u << 16;  // expansion attempts per force_expand call
