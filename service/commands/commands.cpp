@@ -4,6 +4,7 @@ namespace terrain::cli {
 
 // One line per subcommand; each is defined in service/commands/<name>.cpp.
 extern const Command mesh_info_command;
+extern const Command tile_command;
 extern const Command info_command;
 extern const Command triangulate_command;
 extern const Command serve_command;
@@ -13,6 +14,7 @@ extern const Command simplify_command;
 
 const std::vector<Command>& commands() {
     static const std::vector<Command> all = {
+        tile_command,
         mesh_info_command,
         info_command,
         triangulate_command,

@@ -32,7 +32,7 @@ static uint32_t across(const ProgressiveMesh& pm, uint32_t t, uint32_t a, uint32
 // triangle whose corners all see the post on their inner side contains it. Choosing among
 // several crossable edges at random keeps the walk from cycling in a non-Delaunay mesh.
 uint32_t PostLocator::locate(uint32_t post) {
-    const Vec3 q = pm_.original().positions[post];
+    const Vec3 q = point(post);
     const uint32_t rep = pm_.representative(post);
     auto star = pm_.star(rep);
     if (star.empty()) return kNone;
@@ -41,7 +41,7 @@ uint32_t PostLocator::locate(uint32_t post) {
         const auto c = pm_.current_triangle(t);
         int crossable[3], n = 0;
         for (int i = 0; i < 3; ++i)
-            if (signed_area2_xy(pm_.position(c[i]), pm_.position(c[(i + 1) % 3]), q) < 0) crossable[n++] = i;
+            if (signed_area2_xy(node_point(c[i]), node_point(c[(i + 1) % 3]), q) < 0) crossable[n++] = i;
         if (n == 0) return t;
         rng_ = rng_ * 1664525u + 1013904223u;
         const int i = crossable[(rng_ >> 16) % n];
@@ -56,7 +56,7 @@ uint32_t PostLocator::locate(uint32_t post) {
 // reach straight (domains with concave borders or holes). Bounded: a post farther than that from
 // its representative is reported outside.
 uint32_t PostLocator::search(uint32_t post) {
-    const Vec3 q = pm_.original().positions[post];
+    const Vec3 q = point(post);
     std::vector<uint32_t> queue;
     std::vector<uint32_t> seen;
     for (uint32_t t : pm_.star(pm_.representative(post))) queue.push_back(t);
@@ -66,7 +66,7 @@ uint32_t PostLocator::search(uint32_t post) {
         const auto c = pm_.current_triangle(t);
         bool inside = true;
         for (int i = 0; i < 3; ++i)
-            if (signed_area2_xy(pm_.position(c[i]), pm_.position(c[(i + 1) % 3]), q) < 0) inside = false;
+            if (signed_area2_xy(node_point(c[i]), node_point(c[(i + 1) % 3]), q) < 0) inside = false;
         if (inside) return t;
         for (int i = 0; i < 3; ++i) {
             const uint32_t n = across(pm_, t, c[i], c[(i + 1) % 3]);
@@ -89,12 +89,8 @@ uint32_t PostLocator::containing_triangle(uint32_t post) {
     }
     const auto c = pm_.current_triangle(t);
     corners_[post] = c;
-    auto at = [&](uint32_t node) {
-        const uint32_t leaf = pm_.node(node).position_leaf;
-        return geo_ ? (*geo_)[leaf] : pm_.original().positions[leaf];
-    };
-    const Vec3 a = at(c[0]), b = at(c[1]), d = at(c[2]);
-    const Vec3 q = geo_ ? (*geo_)[post] : pm_.original().positions[post];
+    const Vec3 a = node_point(c[0]), b = node_point(c[1]), d = node_point(c[2]);
+    const Vec3 q = point(post);
     const double area = signed_area2_xy(a, b, d);
     const double wa = signed_area2_xy(q, b, d) / area, wb = signed_area2_xy(a, q, d) / area;
     const double z = wa * a.z + wb * b.z + (1 - wa - wb) * d.z;

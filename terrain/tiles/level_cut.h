@@ -16,9 +16,10 @@ namespace terrain {
 // for posts whose triangle has changed since.
 class PostLocator {
 public:
-    // With `geographic` (lon, lat, ellipsoidal height per original vertex), the error is the one
-    // of the surface as tiles serve it: heights interpolated linearly in lon/lat. Without it, in
-    // the mesh's own frame. (They differ by the frame's curvature drop under long triangles.)
+    // With `geographic` (lon, lat, ellipsoidal height per original vertex), posts are located and
+    // measured on the surface as tiles serve it: triangles straight in lon/lat, heights linear in
+    // lon/lat. Without it, in the mesh's own frame. (Under long triangles the two differ: the ENU
+    // frame's curvature drop, and edges that bow between the two planes.)
     explicit PostLocator(const ProgressiveMesh& pm, const std::vector<Vec3>* geographic = nullptr);
 
     // |z(post) - z(current surface at post's xy)|; -1 when the post is outside the mesh.
@@ -30,6 +31,8 @@ private:
     uint32_t locate(uint32_t post);
     uint32_t search(uint32_t post);
     bool still_valid(uint32_t post) const;
+    Vec3 point(uint32_t leaf) const { return geo_ ? (*geo_)[leaf] : pm_.original().positions[leaf]; }
+    Vec3 node_point(uint32_t node) const { return point(pm_.node(node).position_leaf); }
 
     const ProgressiveMesh& pm_;
     const std::vector<Vec3>* geo_;

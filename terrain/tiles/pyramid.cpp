@@ -34,21 +34,21 @@ bool overlaps(const Vec3& a, const Vec3& b, const Vec3& c, const GeoRect& r) {
     return true;
 }
 
-// Area-weighted vertex normals of `mesh` (ENU), rotated to ECEF with the frame's axes.
-std::vector<Vec3> ecef_vertex_normals(const Mesh& mesh, const LocalFrame& frame) {
+// Area-weighted vertex normals of `mesh` (geographic plane: east, north, up metres), turned to
+// ECEF with each vertex's own east/north/up axes (`geo` holds its lon, lat).
+std::vector<Vec3> ecef_vertex_normals(const Mesh& mesh, const std::vector<Vec3>& geo) {
     std::vector<Vec3> n(mesh.positions.size());
     for (const Triangle& t : mesh.triangles) {
         const Vec3 f = face_normal(mesh, t);
         for (uint32_t v : t) n[v] = n[v] + f;
     }
-    const double lon = frame.lon0() * kDeg, lat = frame.lat0() * kDeg;
-    const Vec3 east{-std::sin(lon), std::cos(lon), 0};
-    const Vec3 north{-std::sin(lat) * std::cos(lon), -std::sin(lat) * std::sin(lon), std::cos(lat)};
-    const Vec3 up{std::cos(lat) * std::cos(lon), std::cos(lat) * std::sin(lon), std::sin(lat)};
-    for (Vec3& v : n) {
-        const double len = length(v);
-        const Vec3 enu = len > 0 ? v * (1.0 / len) : Vec3{0, 0, 1};
-        v = east * enu.x + north * enu.y + up * enu.z;
+    for (size_t i = 0; i < n.size(); ++i) {
+        const double lon = geo[i].x * kDeg, lat = geo[i].y * kDeg, len = length(n[i]);
+        const Vec3 enu = len > 0 ? n[i] * (1.0 / len) : Vec3{0, 0, 1};
+        const Vec3 east{-std::sin(lon), std::cos(lon), 0};
+        const Vec3 north{-std::sin(lat) * std::cos(lon), -std::sin(lat) * std::sin(lon), std::cos(lat)};
+        const Vec3 up{std::cos(lat) * std::cos(lon), std::cos(lat) * std::sin(lon), std::sin(lat)};
+        n[i] = east * enu.x + north * enu.y + up * enu.z;
     }
     return n;
 }
@@ -74,40 +74,48 @@ std::string metadata_json(const TileId& t, const std::vector<std::vector<TileRan
 // Once u, v are quantised, several vertices can share one (u, v): where many long, thin
 // triangles cross a tile border within one quantum (coarse levels, fans from a full-resolution
 // border). Two tiles quantise their heights differently, so such a stack would read as a wall
-// along the seam. Merge each stack into its lowest vertex (heights come bit-identical from the
-// global mesh, so both neighbours pick the same one), drop triangles left without area (they cover
-// less than a quantum, far below the level's error), then drop unused vertices.
-void merge_coincident_vertices(QuantizedMeshTile& tile) {
-    const size_t n = tile.vertex_count();
-    std::map<uint32_t, uint32_t> at;  // (u << 16 | v) -> representative
-    std::vector<uint32_t> rep(n);
+// along the seam, and CesiumJS would draw the triangles it leaves without area as holes or folds.
+// So, on the encoder's grid (u = round((lon - west) / width * 32767), likewise v): merge each stack
+// into its lowest vertex (heights come bit-identical from the global mesh, so both neighbours pick
+// the same one), drop triangles left without area (they cover less than a quantum, far below the
+// level's error) and the vertices no triangle uses.
+void merge_coincident_vertices(const TileId& id, std::vector<LonLatH>& verts, std::vector<Vec3>& normals,
+                               std::vector<Triangle>& triangles) {
+    const GeoRect r = tile_rect(id);
+    auto q = [](double x, double lo, double hi) {
+        return int64_t(std::clamp(std::round((x - lo) / (hi - lo) * kQuantMax), 0.0, double(kQuantMax)));
+    };
+    const size_t n = verts.size();
+    std::vector<int64_t> u(n), v(n);
+    std::map<int64_t, uint32_t> at;  // (u << 16 | v) -> lowest vertex there
     for (uint32_t i = 0; i < n; ++i) {
-        auto [it, fresh] = at.try_emplace((uint32_t(tile.u[i]) << 16) | tile.v[i], i);
-        if (!fresh && tile.h[i] < tile.h[it->second]) it->second = i;
+        u[i] = q(verts[i].lon, r.west, r.east);
+        v[i] = q(verts[i].lat, r.south, r.north);
+        auto [it, fresh] = at.try_emplace((u[i] << 16) | v[i], i);
+        if (!fresh && verts[i].height < verts[it->second].height) it->second = i;
     }
-    for (uint32_t i = 0; i < n; ++i) rep[i] = at[(uint32_t(tile.u[i]) << 16) | tile.v[i]];
-    std::vector<uint32_t> kept;
-    kept.reserve(tile.indices.size());
-    for (size_t k = 0; k < tile.indices.size(); k += 3) {
-        const uint32_t a = rep[tile.indices[k]], b = rep[tile.indices[k + 1]], c = rep[tile.indices[k + 2]];
-        const long area = long(tile.u[b] - tile.u[a]) * (tile.v[c] - tile.v[a]) -
-                          long(tile.v[b] - tile.v[a]) * (tile.u[c] - tile.u[a]);
-        if (area > 0) kept.insert(kept.end(), {a, b, c});
+    std::vector<uint32_t> rep(n), renumber(n, kNone);
+    for (uint32_t i = 0; i < n; ++i) rep[i] = at[(u[i] << 16) | v[i]];
+    std::vector<Triangle> kept;
+    std::vector<LonLatH> out_verts;
+    std::vector<Vec3> out_normals;
+    // Vertices move onto their grid points, so lon/lat orientation is the grid's orientation.
+    auto take = [&](uint32_t i) {
+        if (renumber[i] == kNone) {
+            renumber[i] = uint32_t(out_verts.size());
+            out_verts.push_back({r.west + double(u[i]) / kQuantMax * (r.east - r.west),
+                                 r.south + double(v[i]) / kQuantMax * (r.north - r.south), verts[i].height});
+            out_normals.push_back(normals[i]);
+        }
+        return renumber[i];
+    };
+    for (const Triangle& t : triangles) {
+        const uint32_t a = rep[t[0]], b = rep[t[1]], c = rep[t[2]];
+        if ((u[b] - u[a]) * (v[c] - v[a]) - (v[b] - v[a]) * (u[c] - u[a]) > 0) kept.push_back({take(a), take(b), take(c)});
     }
-    tile.indices.swap(kept);
-    if (tile.indices.empty()) return;
-    // reorder_first_use puts the used vertices first; the rest go.
-    reorder_first_use(tile);
-    std::vector<uint8_t> used(n, 0);
-    for (uint32_t i : tile.indices) used[i] = 1;
-    size_t m = 0;
-    while (m < n && used[m]) ++m;
-    tile.u.resize(m);
-    tile.v.resize(m);
-    tile.h.resize(m);
-    if (tile.has_oct_normals) tile.oct_normals.resize(2 * m);
-    for (std::vector<uint32_t>* e : {&tile.west, &tile.south, &tile.east, &tile.north})
-        e->erase(std::remove_if(e->begin(), e->end(), [&](uint32_t i) { return i >= m; }), e->end());
+    triangles.swap(kept);
+    verts.swap(out_verts);
+    normals.swap(out_normals);
 }
 
 // A tile whose data is smaller than one quantum in both directions: a flat quad over the tile at
@@ -152,12 +160,12 @@ std::vector<TileRange> ranges_of(int z, std::vector<TileId> tiles) {
     return merged;
 }
 
-std::vector<TileId> cut_level_tiles(const ProgressiveMesh& pm, const LocalFrame& frame, int z, const GeoRect& region,
+std::vector<TileId> cut_level_tiles(const ProgressiveMesh& pm, const GeoPlane& plane, int z, const GeoRect& region,
                                     const std::vector<std::vector<TileRange>>& available, const TileSink& sink,
                                     LevelReport& report) {
     const Mesh mesh = pm.current_mesh();
-    const std::vector<Vec3> geo = frame.reverse(mesh.positions);  // lon, lat, h
-    const std::vector<Vec3> normals = ecef_vertex_normals(mesh, frame);
+    const std::vector<Vec3> geo = plane.reverse(mesh.positions);  // lon, lat, h
+    const std::vector<Vec3> normals = ecef_vertex_normals(mesh, geo);
     report.mesh_triangles = mesh.triangles.size();
 
     std::map<uint64_t, std::vector<uint32_t>> buckets;  // ordered: deterministic output order
@@ -194,9 +202,10 @@ std::vector<TileId> cut_level_tiles(const ProgressiveMesh& pm, const LocalFrame&
             const double len = length(n);
             vnormals[i] = len > 0 ? n * (1.0 / len) : normals[src[0]];
         }
-        QuantizedMeshTile tile = make_tile(id, verts, clipped.triangles, &vnormals);
-        merge_coincident_vertices(tile);
-        if (tile.indices.empty()) tile = placeholder_tile(id, verts);
+        std::vector<Triangle> triangles = clipped.triangles;
+        const std::vector<LonLatH> data = verts;
+        merge_coincident_vertices(id, verts, vnormals, triangles);
+        QuantizedMeshTile tile = triangles.empty() ? placeholder_tile(id, data) : make_tile(id, verts, triangles, &vnormals);
         tile.has_watermask = true;
         tile.watermask = {0};  // all land
         tile.has_metadata = true;
@@ -211,11 +220,11 @@ std::vector<TileId> cut_level_tiles(const ProgressiveMesh& pm, const LocalFrame&
     return written;
 }
 
-PyramidResult build_pyramid(ProgressiveMesh& pm, const LocalFrame& frame, const PyramidOptions& options,
+PyramidResult build_pyramid(ProgressiveMesh& pm, const GeoPlane& plane, const PyramidOptions& options,
                             const TileSink& sink) {
     PyramidResult result;
     const Mesh& original = pm.original();
-    const std::vector<Vec3> geo = frame.reverse(original.positions);
+    const std::vector<Vec3> geo = plane.reverse(original.positions);
     GeoRect bounds{INFINITY, INFINITY, -INFINITY, -INFINITY};
     for (const Vec3& g : geo)
         bounds = {std::min(bounds.west, g.x), std::min(bounds.south, g.y), std::max(bounds.east, g.x),
@@ -258,7 +267,7 @@ PyramidResult build_pyramid(ProgressiveMesh& pm, const LocalFrame& frame, const 
 
     std::vector<uint32_t> posts(original.positions.size());
     for (uint32_t i = 0; i < posts.size(); ++i) posts[i] = i;
-    PostLocator locator(pm, &geo);
+    PostLocator locator(pm);
     for (int z = 0; z <= result.max_zoom; ++z) {
         if (options.progress) options.progress(double(z) / (result.max_zoom + 1), "tile");
         LevelReport report;
@@ -267,7 +276,7 @@ PyramidResult build_pyramid(ProgressiveMesh& pm, const LocalFrame& frame, const 
         const CutStats cut = cut_to_vertical_error(pm, locator, posts, report.target_error);
         report.measured_error = cut.max_error;
         report.posts_over = cut.posts_over;
-        cut_level_tiles(pm, frame, z, bounds, result.available, sink, report);
+        cut_level_tiles(pm, plane, z, bounds, result.available, sink, report);
         result.levels.push_back(report);
     }
     if (options.progress) options.progress(1.0, "tile");

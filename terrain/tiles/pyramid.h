@@ -8,7 +8,7 @@
 #include <functional>
 #include <vector>
 
-#include "terrain/geo/local_frame.h"
+#include "terrain/geo/geo_plane.h"
 #include "terrain/pm/progressive_mesh.h"
 #include "terrain/tiles/level_cut.h"
 #include "terrain/tiles/tms.h"
@@ -44,15 +44,16 @@ struct PyramidResult {
 // watermask, metadata); a server strips what the client did not ask for.
 using TileSink = std::function<void(const TileId&, const std::vector<uint8_t>&)>;
 
-// Cuts `pm` (a terrain progressive mesh in `frame`'s ENU metres, in its coarsest state) level by
+// Cuts `pm` (a terrain progressive mesh in `plane`'s coordinates, in its coarsest state) level by
 // level, finest last, and hands every tile to `sink`. On return `pm` holds the max-zoom cut.
-PyramidResult build_pyramid(ProgressiveMesh& pm, const LocalFrame& frame, const PyramidOptions& options,
+// (Why the geographic plane and not ENU: see geo_plane.h.)
+PyramidResult build_pyramid(ProgressiveMesh& pm, const GeoPlane& plane, const PyramidOptions& options,
                             const TileSink& sink);
 
 // Cuts the tiles of level z intersecting `region` (degrees) from pm's current mesh; used for the
 // pyramid and for re-cutting after a bbox refinement. `available` (all levels) feeds each tile's
 // metadata extension. Returns the tiles written and their stats in `report`.
-std::vector<TileId> cut_level_tiles(const ProgressiveMesh& pm, const LocalFrame& frame, int z, const GeoRect& region,
+std::vector<TileId> cut_level_tiles(const ProgressiveMesh& pm, const GeoPlane& plane, int z, const GeoRect& region,
                                     const std::vector<std::vector<TileRange>>& available, const TileSink& sink,
                                     LevelReport& report);
 
