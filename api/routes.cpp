@@ -56,11 +56,13 @@ thread_local RequestState t_request;
 
 std::string json_text(const nlohmann::json& j) { return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace); }
 
-// Constant-time comparison so the token cannot be guessed byte by byte from response times.
-bool same_secret(const std::string& a, const std::string& b) {
-    unsigned char diff = a.size() == b.size() ? 0 : 1;
-    for (size_t i = 0; i < a.size(); ++i) diff |= static_cast<unsigned char>(a[i] ^ b[i % (b.empty() ? 1 : b.size())]);
-    return diff == 0 && !b.empty();
+// Comparison in time independent of where the strings differ, so the token cannot be guessed
+// byte by byte from response times.
+bool same_secret(const std::string& given, const std::string& secret) {
+    if (secret.empty() || given.size() != secret.size()) return false;
+    unsigned char diff = 0;
+    for (size_t i = 0; i < secret.size(); ++i) diff |= static_cast<unsigned char>(given[i] ^ secret[i]);
+    return diff == 0;
 }
 
 struct Api {
