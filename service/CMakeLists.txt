@@ -2,7 +2,7 @@
 # terrain_service_core is everything `serve` needs except the subcommand table, so the service
 # tests link it without the other subcommands.
 pkg_check_modules(PROJ REQUIRED IMPORTED_TARGET proj)
-add_library(terrain_service_core STATIC args.cpp config.cpp storage.cpp jobs.cpp pipeline.cpp service.cpp http_server.cpp)
+add_library(terrain_service_core STATIC args.cpp config.cpp storage.cpp jobs.cpp pipeline.cpp terrain_pipeline.cpp service.cpp http_server.cpp)
 target_include_directories(terrain_service_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(terrain_service_core PUBLIC terrain_api nlohmann_json::nlohmann_json PkgConfig::HTTPLIB
                       Threads::Threads PRIVATE PkgConfig::PROJ)

@@ -1,7 +1,6 @@
 // Production wiring of the pipeline into the service (see service/pipeline.h for the contract).
-// The build (ingest -> triangulate -> simplify -> anneal -> tile) and the /mesh and refinement
-// operations plug in here; until they do, builds fail with "pipeline not wired" and /mesh and
-// refinements answer 503, while uploads, validation, storage and tile serving all work.
+// The build (ingest -> triangulate -> simplify -> tile) and the /mesh and refinement operations
+// are service/terrain_pipeline.cpp.
 #include "service/pipeline.h"
 
 #include <proj.h>
@@ -11,6 +10,7 @@
 #include "api/problem.h"
 #include "api/upload_probe.h"
 #include "api/validate.h"
+#include "service/terrain_pipeline.h"
 
 namespace terrain::service {
 
@@ -48,7 +48,9 @@ void validate_crs_with_proj(const std::string& crs) {
 
 Pipeline default_pipeline() {
     Pipeline p;
-    // p.build: not wired yet (jobs fail with a message naming this file).
+    p.build = build_terrain;
+    p.ops.mesh = mesh_of_box;
+    p.ops.refine = refine_terrain;
     p.ops.validate_crs = validate_crs_with_proj;
     p.ops.probe_upload = api::probe_upload;
     return p;

@@ -116,7 +116,8 @@ CutStats cut_to_vertical_error(ProgressiveMesh& pm, PostLocator& locator, const 
         for (uint32_t p : work) {
             if (pm.is_visible(p)) continue;  // exact from now on: expansions never hide a vertex
             ++stats.checked;
-            const double e = locator.vertical_error(p);
+            // At error 0 every post must become a vertex, also one that happens to lie on the surface.
+            const double e = max_error > 0 ? locator.vertical_error(p) : -1;
             next.push_back(p);
             if (e > max_error || e < 0) over.push_back(p);
         }
@@ -139,7 +140,7 @@ CutStats cut_to_vertical_error(ProgressiveMesh& pm, PostLocator& locator, const 
     for (uint32_t p : posts) {
         const double e = locator.vertical_error(p);
         stats.max_error = std::max(stats.max_error, e);
-        if (e > max_error || e < 0) ++stats.posts_over;
+        if (e > max_error || e < 0 || (max_error <= 0 && !pm.is_visible(p))) ++stats.posts_over;
     }
     return stats;
 }

@@ -272,7 +272,7 @@ PyramidResult build_pyramid(ProgressiveMesh& pm, const GeoPlane& plane, const Py
         if (options.progress) options.progress(double(z) / (result.max_zoom + 1), "tile");
         LevelReport report;
         report.z = z;
-        report.target_error = options.quality * level_geometric_error(z);
+        report.target_error = std::max(options.quality * level_geometric_error(z), options.min_error);
         const CutStats cut = cut_to_vertical_error(pm, locator, posts, report.target_error);
         report.measured_error = cut.max_error;
         report.posts_over = cut.posts_over;

@@ -21,6 +21,7 @@ struct PyramidOptions {
     // A level's target vertical error is quality x CesiumJS's geometric error for that level
     // (level_geometric_error): 1 serves exactly what Cesium assumes; smaller is finer.
     double quality = 1.0;
+    double min_error = 0;        // no level is cut finer than this (metres)
     std::function<void(double fraction, const char* what)> progress;  // may be empty
 };
 
