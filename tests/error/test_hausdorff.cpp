@@ -45,7 +45,9 @@ TEST(Hausdorff, BoxAgainstShiftedBoxIsTheShift) {
 
 TEST(Hausdorff, MeshAgainstItselfIsZero) {
     const Mesh cow = read_mesh(TERRAIN_TEST_DATA "/cgal_cow.off");
-    const HausdorffResult r = hausdorff(cow, cow);
+    SamplingOptions budget;
+    budget.samples_target = 20000;
+    const HausdorffResult r = hausdorff(cow, cow, budget);
     EXPECT_LT(r.hausdorff, 1e-12 * r.diagonal);
     EXPECT_LT(r.forward.rms, 1e-12 * r.diagonal);
     EXPECT_EQ(r.forward.samples, r.backward.samples);
@@ -59,8 +61,10 @@ TEST(Hausdorff, SymmetricWithDirectionsSwappedAndThreadIndependent) {
     const double amp = 0.002 * cow.bounds().diagonal();
     for (Vec3& p : bumped.positions) p = p + Vec3{u(rng), u(rng), u(rng)} * amp;
     bumped.triangles.resize(bumped.triangles.size() - 100);  // and different face counts
-    const HausdorffResult ab = hausdorff(cow, bumped, {}, 2);
-    const HausdorffResult ba = hausdorff(bumped, cow, {}, 1);
+    SamplingOptions budget;
+    budget.samples_target = 20000;
+    const HausdorffResult ab = hausdorff(cow, bumped, budget, 2);
+    const HausdorffResult ba = hausdorff(bumped, cow, budget, 1);
     EXPECT_EQ(ab.hausdorff, ba.hausdorff);
     EXPECT_EQ(ab.forward.max, ba.backward.max);
     EXPECT_EQ(ab.forward.mean, ba.backward.mean);

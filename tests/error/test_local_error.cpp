@@ -96,24 +96,24 @@ void expect_same(const FieldTotals& a, const FieldTotals& b) {
     expect_close(a.backward.rms, b.backward.rms);
 }
 
-void run_incremental_vs_scratch(ProgressiveMesh& pm, uint32_t seed) {
+void run_incremental_vs_scratch(ProgressiveMesh& pm, uint32_t seed, size_t budget) {
     std::mt19937 rng(seed);
     // Coarsen to about 15 % of the faces first.
     while (pm.face_count() > pm.original().triangles.size() * 15 / 100)
         if (random_operation(pm, rng, false).empty()) break;
-    LocalErrorField field(pm);
+    LocalErrorField field(pm, budget);
     const FieldTotals start = field.totals();
     EXPECT_GT(start.hausdorff, 0);
     size_t recomputed = 0, ops = 0;
-    for (int round = 0; round < 4; ++round) {
-        for (int i = 0; i < 15; ++i) {
+    for (int round = 0; round < 3; ++round) {
+        for (int i = 0; i < 20; ++i) {
             const auto nodes = random_operation(pm, rng, i % 2 == 0);
             if (nodes.empty()) continue;
             recomputed += field.update_around(nodes);
             ++ops;
         }
         const FieldTotals incremental = field.totals();
-        const LocalErrorField scratch(pm);
+        const LocalErrorField scratch(pm, budget);
         expect_same(incremental, scratch.totals());
         expect_same(incremental, brute_force(pm, field));
         // The local forward distance bounds the true distance to the current surface from above.
@@ -132,12 +132,12 @@ void run_incremental_vs_scratch(ProgressiveMesh& pm, uint32_t seed) {
 
 TEST(LocalErrorField, IncrementalEqualsScratchOnTerrain) {
     ProgressiveMesh pm(terrain::testing::ascii_grid_tin(TERRAIN_SAMPLES "/blanca.asc", 40, 40), SurfaceKind::terrain);
-    run_incremental_vs_scratch(pm, 11);
+    run_incremental_vs_scratch(pm, 11, 4 * pm.original().triangles.size());
 }
 
 TEST(LocalErrorField, IncrementalEqualsScratchOnCow) {
     ProgressiveMesh pm(read_mesh(TERRAIN_TEST_DATA "/cgal_cow.off"), SurfaceKind::general);
-    run_incremental_vs_scratch(pm, 5);
+    run_incremental_vs_scratch(pm, 5, 2 * pm.original().triangles.size());
 }
 
 TEST(LocalErrorField, OriginalMeshHasZeroError) {

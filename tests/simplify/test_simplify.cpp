@@ -27,6 +27,16 @@ const Mesh& blanca() {
     return m;
 }
 
+// Metro's budget (10 x the larger face count) in Release; the sanitizer build, 4-5x slower, uses
+// 100k samples per direction (on the bunny at 1000 faces: 0.936 % instead of 0.933 %).
+SamplingOptions budget() {
+    SamplingOptions o;
+#ifdef TERRAIN_SANITIZED_BUILD
+    o.samples_target = 100000;
+#endif
+    return o;
+}
+
 // Simplifies a copy to `target` faces and checks the structural promises; returns the result mesh.
 Mesh simplify_checked(const Mesh& input, SurfaceKind kind, Method method, size_t target, bool expect_exact = true) {
     ProgressiveMesh pm(input, kind);
@@ -53,7 +63,7 @@ Mesh simplify_checked(const Mesh& input, SurfaceKind kind, Method method, size_t
 
 TEST(Simplify, QemBunnyAt1000MatchesMetroFigure) {
     const Mesh out = simplify_checked(bunny(), SurfaceKind::general, qem, 1000);
-    const HausdorffResult h = hausdorff(bunny(), out);
+    const HausdorffResult h = hausdorff(bunny(), out, budget());
     // Metro 4.07 gives 0.949 % of the diagonal for endpoint-placement QEM (meshoptimizer) at 1000.
     EXPECT_GT(h.hausdorff_pct, 0.855);
     EXPECT_LT(h.hausdorff_pct, 1.045);
@@ -67,8 +77,8 @@ TEST(Simplify, QemBunnyAt1000MatchesMetroFigure) {
 TEST(Simplify, ShortestEdgeIsWorseThanQemOnBunny) {
     const Mesh by_qem = simplify_checked(bunny(), SurfaceKind::general, qem, 1000);
     const Mesh shortest = simplify_checked(bunny(), SurfaceKind::general, simplify_shortest_edge, 1000);
-    const double e_qem = hausdorff(bunny(), by_qem).hausdorff;
-    const double e_short = hausdorff(bunny(), shortest).hausdorff;
+    const double e_qem = hausdorff(bunny(), by_qem, budget()).hausdorff;
+    const double e_short = hausdorff(bunny(), shortest, budget()).hausdorff;
     EXPECT_GT(e_short, 1.2 * e_qem);
 }
 
@@ -133,7 +143,7 @@ TEST(Simplify, TerrainTinExactCountNoFlipNoPostOutside) {
             if (target == 2001) {
                 vmax[i] = v.max;
                 // The vertical error bounds the 3D one from above.
-                const HausdorffResult h = hausdorff(tin, out);
+                const HausdorffResult h = hausdorff(tin, out, budget());
                 EXPECT_LE(h.hausdorff, v.max * (1 + 1e-9));
             }
         }
