@@ -1,0 +1,181 @@
+// Simulated annealing over collapse trees (terrain/simplify/anneal.h): the incremental energy equals
+// a from-scratch one, T = 0 never raises it, seeds reproduce, the size and the manifold are kept,
+// terrain never flips, and the annealed mesh is never worse than its QEM start (true Hausdorff).
+#include <gtest/gtest.h>
+
+#include "terrain/error/hausdorff.h"
+#include "terrain/error/local_error.h"
+#include "terrain/mesh/mesh_io.h"
+#include "terrain/simplify/anneal.h"
+#include "terrain/simplify/qem.h"
+#include "tests/error/test_meshes.h"
+
+using namespace terrain;
+
+namespace {
+
+const Mesh& cow() {
+    static const Mesh m = read_mesh(TERRAIN_TEST_DATA "/cgal_cow.off");
+    return m;
+}
+const Mesh& blanca() {
+    static const Mesh m = terrain::testing::ascii_grid_tin(TERRAIN_SAMPLES "/blanca.asc", 60, 60);
+    return m;
+}
+
+// Options for tests that look at the annealer alone: no best-state restore, no measurer guard.
+AnnealOptions raw(size_t moves, uint64_t seed) {
+    AnnealOptions o;
+    o.max_moves = moves;
+    o.seed = seed;
+    o.keep_best = false;
+    o.guard_true_hausdorff = false;
+    o.calibration_moves = 10;
+    o.field_samples = 20000;
+    return o;
+}
+
+bool same_mesh(const Mesh& a, const Mesh& b) {
+    if (a.positions.size() != b.positions.size() || a.triangles != b.triangles) return false;
+    for (size_t i = 0; i < a.positions.size(); ++i)
+        if (a.positions[i].x != b.positions[i].x || a.positions[i].y != b.positions[i].y ||
+            a.positions[i].z != b.positions[i].z)
+            return false;
+    return true;
+}
+
+TEST(Anneal, IncrementalEnergyEqualsFreshField) {
+    for (AnnealProposal prop : {AnnealProposal::uniform, AnnealProposal::tuned}) {
+        ProgressiveMesh pm(cow(), SurfaceKind::general);
+        simplify_qem(pm, 116);
+        const size_t faces = pm.face_count();
+        LocalErrorField field(pm, 20000);
+        AnnealOptions o = raw(150, 7);
+        o.proposal = prop;
+        o.t0 = 1e-3 * 0.5;  // warm: both accepted and rejected (undone) moves happen
+        const AnnealResult r = anneal(pm, field, o);
+        ASSERT_GT(r.accepted, 10u);
+        ASSERT_LT(r.accepted, r.moves);
+        EXPECT_EQ(pm.face_count(), faces);
+        LocalErrorField fresh(pm, 20000);
+        const FieldTotals a = field.totals(), b = fresh.totals();
+        EXPECT_EQ(a.forward.max, b.forward.max);
+        EXPECT_EQ(a.backward.max, b.backward.max);
+        EXPECT_NEAR(a.forward.mean, b.forward.mean, 1e-12 * (1 + b.forward.mean));
+        for (uint32_t t = 0; t < fresh.triangle_count(); ++t) {
+            ASSERT_EQ(field.forward_max(t), fresh.forward_max(t)) << t;
+            ASSERT_EQ(field.backward_max(t), fresh.backward_max(t)) << t;
+        }
+        const double e_fresh = anneal_energy(pm, fresh, o);
+        EXPECT_NEAR(r.final_energy, e_fresh, 1e-9 * e_fresh);
+        EXPECT_EQ(validate_manifold(pm.current_mesh()), "");
+    }
+}
+
+TEST(Anneal, ZeroTemperatureNeverRaisesTheEnergy) {
+    ProgressiveMesh pm(cow(), SurfaceKind::general);
+    simplify_qem(pm, 58);
+    LocalErrorField field(pm, 20000);
+    AnnealOptions o = raw(25, 0);
+    o.fixed_temperature = 0;
+    double e = anneal_energy(pm, field, o);
+    size_t accepted = 0;
+    for (uint64_t seed = 1; seed <= 8; ++seed) {
+        o.seed = seed;
+        const AnnealResult r = anneal(pm, field, o);
+        accepted += r.accepted;
+        EXPECT_NEAR(r.initial_energy, e, 1e-9 * e);
+        EXPECT_LE(r.final_energy, r.initial_energy);
+        e = anneal_energy(pm, field, o);  // from scratch: the next chunk starts here
+        EXPECT_LE(e, r.initial_energy * (1 + 1e-12));
+    }
+    EXPECT_GT(accepted, 0u);  // the run did move
+    EXPECT_EQ(pm.face_count(), 58u);
+}
+
+TEST(Anneal, SameSeedSameMeshDifferentSeedDifferentMesh) {
+    auto run = [](uint64_t seed) {
+        ProgressiveMesh pm(cow(), SurfaceKind::general);
+        simplify_qem(pm, 116);
+        AnnealOptions o = raw(120, seed);
+        anneal(pm, o);
+        EXPECT_EQ(pm.face_count(), 116u);
+        return pm.current_mesh();
+    };
+    const Mesh a = run(42), b = run(42), c = run(43);
+    EXPECT_TRUE(same_mesh(a, b));
+    EXPECT_FALSE(same_mesh(a, c));
+}
+
+TEST(Anneal, RandomInitKeepsSizeAndManifold) {
+    ProgressiveMesh pm(cow(), SurfaceKind::general);
+    const SimplifyResult s = simplify_random(pm, 290, 5);
+    EXPECT_EQ(pm.face_count(), 290u) << s.note;
+    const double before = hausdorff(cow(), pm.current_mesh()).hausdorff;
+    AnnealOptions o;
+    o.max_moves = 400;
+    o.field_samples = 20000;
+    const AnnealResult r = anneal(pm, o);
+    EXPECT_EQ(pm.face_count(), 290u);
+    const Mesh out = pm.current_mesh();
+    EXPECT_EQ(validate_manifold(out), "");
+    EXPECT_EQ(euler_characteristic(out), euler_characteristic(cow()));
+    // A random start is poor: annealing must improve it, measured independently.
+    const double after = hausdorff(cow(), out).hausdorff;
+    EXPECT_NEAR(r.initial_hausdorff, before, 1e-12);
+    EXPECT_LT(after, 0.9 * before);
+}
+
+TEST(Anneal, NeverWorseThanQemStartOnCow) {
+    for (size_t target : {58u, 116u}) {  // 1 % and 2 % of 5804 faces
+        ProgressiveMesh pm(cow(), SurfaceKind::general);
+        simplify_qem(pm, target);
+        const double qem = hausdorff(cow(), pm.current_mesh()).hausdorff;
+        AnnealOptions o;
+        o.max_moves = 600;
+        const AnnealResult r = anneal(pm, o);
+        const Mesh out = pm.current_mesh();
+        EXPECT_EQ(out.face_count(), target);
+        EXPECT_EQ(validate_manifold(out), "");
+        const double sa = hausdorff(cow(), out).hausdorff;
+        EXPECT_LE(sa, qem) << target;
+        EXPECT_NEAR(r.final_hausdorff, sa, 1e-12);
+        // The forest is kept: every visible node can be refined back to the original.
+        pm.refine({-1e30, -1e30, 1e30, 1e30}, 0);
+        EXPECT_EQ(pm.face_count(), cow().face_count());
+    }
+}
+
+TEST(Anneal, TerrainTinHasNoFlipAndKeepsItsArea) {
+    ProgressiveMesh pm(blanca(), SurfaceKind::terrain);
+    simplify_qem(pm, 70);
+    AnnealOptions o = raw(400, 3);
+    o.proposal = AnnealProposal::uniform;
+    anneal(pm, o);
+    o.proposal = AnnealProposal::tuned;
+    const AnnealResult r = anneal(pm, o);
+    EXPECT_GT(r.accepted, 0u);
+    const Mesh out = pm.current_mesh();
+    EXPECT_EQ(out.face_count(), 70u);
+    EXPECT_EQ(validate_manifold(out), "");
+    EXPECT_EQ(count_non_ccw_xy(out), 0u);
+    auto xy_area = [](const Mesh& m) {
+        double a = 0;
+        for (const Triangle& t : m.triangles) {
+            const Vec3 p = m.positions[t[0]], q = m.positions[t[1]], s = m.positions[t[2]];
+            a += 0.5 * ((q.x - p.x) * (s.y - p.y) - (s.x - p.x) * (q.y - p.y));
+        }
+        return a;
+    };
+    EXPECT_NEAR(xy_area(out), xy_area(blanca()), 1e-6 * xy_area(blanca()));
+}
+
+TEST(Anneal, RejectsAnUnboundedRun) {
+    ProgressiveMesh pm(cow(), SurfaceKind::general);
+    simplify_qem(pm, 116);
+    AnnealOptions o;
+    o.max_moves = 0;
+    EXPECT_THROW(anneal(pm, o), std::invalid_argument);
+}
+
+}  // namespace
