@@ -1,16 +1,20 @@
 # The service layer: the terrain-lod binary (CLI subcommands and `serve`), config, storage, jobs.
-# terrain_service_core is everything `serve` needs except the subcommand table, so the service
-# tests link it without the other subcommands.
+# terrain_service_core is the service without the terrain modules (the service tests plug in
+# their own pipelines); terrain_service_pipeline adds the production pipeline; terrain_service
+# adds the subcommand table.
 pkg_check_modules(PROJ REQUIRED IMPORTED_TARGET proj)
-add_library(terrain_service_core STATIC args.cpp config.cpp storage.cpp jobs.cpp pipeline.cpp terrain_pipeline.cpp service.cpp http_server.cpp)
+add_library(terrain_service_core STATIC args.cpp config.cpp storage.cpp jobs.cpp pipeline.cpp service.cpp http_server.cpp)
 target_include_directories(terrain_service_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(terrain_service_core PUBLIC terrain_api nlohmann_json::nlohmann_json PkgConfig::HTTPLIB
                       Threads::Threads PRIVATE PkgConfig::PROJ)
 
+add_library(terrain_service_pipeline STATIC default_pipeline.cpp terrain_pipeline.cpp)
+target_link_libraries(terrain_service_pipeline PUBLIC terrain_service_core terrain)
+
 file(GLOB TERRAIN_COMMAND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/commands/*.cpp)
 add_library(terrain_service STATIC ${TERRAIN_COMMAND_SOURCES})
 target_include_directories(terrain_service PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(terrain_service PUBLIC terrain_service_core terrain_api terrain nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(terrain_service PUBLIC terrain_service_pipeline terrain_service_core terrain_api terrain nlohmann_json::nlohmann_json Threads::Threads)
 
 add_executable(terrain-lod main.cpp)
 target_link_libraries(terrain-lod PRIVATE terrain_service)

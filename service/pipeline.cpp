@@ -1,6 +1,5 @@
-// Production wiring of the pipeline into the service (see service/pipeline.h for the contract).
-// The build (ingest -> triangulate -> simplify -> tile) and the /mesh and refinement operations
-// are service/terrain_pipeline.cpp.
+// The parts of the pipeline seam (service/pipeline.h) that need no terrain module: overlay
+// lookup and the CRS check. The production wiring is service/default_pipeline.cpp.
 #include "service/pipeline.h"
 
 #include <proj.h>
@@ -10,7 +9,6 @@
 #include "api/problem.h"
 #include "api/upload_probe.h"
 #include "api/validate.h"
-#include "service/terrain_pipeline.h"
 
 namespace terrain::service {
 
@@ -44,16 +42,6 @@ void validate_crs_with_proj(const std::string& crs) {
     }
     proj_context_destroy(ctx);
     if (!problem.empty()) throw api::ApiError(400, "unknown-crs", "Unknown CRS", "crs '" + crs + "': " + problem, "crs");
-}
-
-Pipeline default_pipeline() {
-    Pipeline p;
-    p.build = build_terrain;
-    p.ops.mesh = mesh_of_box;
-    p.ops.refine = refine_terrain;
-    p.ops.validate_crs = validate_crs_with_proj;
-    p.ops.probe_upload = api::probe_upload;
-    return p;
 }
 
 }  // namespace terrain::service

@@ -13,7 +13,7 @@
 //  - TerrainOps: what a built terrain answers beyond static tiles (/mesh, refinements) plus the
 //    upload checks. Every member may be empty: the route then answers 503 "pipeline-not-wired".
 //
-// service/pipeline.cpp holds the production wiring (default_pipeline()).
+// service/default_pipeline.cpp holds the production wiring (default_pipeline()).
 #pragma once
 
 #include <array>
@@ -98,7 +98,7 @@ struct Pipeline {
     bool wired() const { return static_cast<bool>(build); }
 };
 
-// The production pipeline (service/pipeline.cpp).
+// The production pipeline (service/default_pipeline.cpp, linked by terrain_service_pipeline).
 Pipeline default_pipeline();
 // "EPSG:N[+M]" known to the PROJ database, else ApiError 400 invalid-crs (syntax: api::parse_crs_syntax).
 void validate_crs_with_proj(const std::string& crs);
