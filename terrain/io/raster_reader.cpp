@@ -3,7 +3,9 @@
 // Nodata cells (nodata value, mask band, NaN) are skipped and counted: they become holes.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <fstream>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -76,6 +78,80 @@ DatasetPtr open(const std::string& path) {
                                         allowed.data()));
 }
 
+// libnetcdf trusts the element counts of a classic header (a corrupt count crashes it inside
+// nc_open), so CDF-1/2/5 headers are walked here first, per the netCDF classic format spec
+// (magic, numrecs, dim_list, gatt_list, var_list): every count must fit in the bytes left.
+void check_netcdf_classic(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    char magic[4] = {};
+    if (!f.read(magic, 4) || std::memcmp(magic, "CDF", 3) != 0) return;
+    const int version = magic[3];
+    if (version != 1 && version != 2 && version != 5) return;  // let GDAL say what it is
+    f.seekg(0, std::ios::end);
+    const size_t size = std::min<size_t>(static_cast<size_t>(f.tellg()), size_t{32} << 20);
+    std::vector<unsigned char> b(size);
+    f.seekg(0);
+    f.read(reinterpret_cast<char*>(b.data()), static_cast<std::streamsize>(size));
+    auto bad = [&](const char* why) { throw ReadError(path + ": corrupt netCDF header (" + why + ")"); };
+    size_t pos = 4;
+    auto uint = [&](int bytes) {
+        if (b.size() - pos < static_cast<size_t>(bytes)) bad("truncated");
+        uint64_t v = 0;
+        for (int i = 0; i < bytes; ++i) v = v << 8 | b[pos++];  // big-endian
+        return v;
+    };
+    const int count_bytes = version == 5 ? 8 : 4;
+    auto count = [&](size_t min_item) {
+        uint64_t n = uint(count_bytes);
+        if (n > (b.size() - pos) / min_item) bad("element count larger than the file");
+        return static_cast<size_t>(n);
+    };
+    auto name = [&] {
+        size_t n = count(1);
+        pos += (n + 3) / 4 * 4;
+        if (pos > b.size()) bad("truncated name");
+    };
+    auto type_size = [&](uint64_t t) -> size_t {
+        static const size_t sizes[12] = {0, 1, 1, 2, 4, 4, 8, 1, 2, 4, 8, 8};
+        if (t < 1 || t > (version == 5 ? 11u : 6u)) bad("unknown type");
+        return sizes[t];
+    };
+    auto attributes = [&] {
+        uint64_t tag = uint(4);
+        size_t n = count(12);
+        if (tag != 0x0C && !(tag == 0 && n == 0)) bad("bad attribute list tag");
+        for (size_t i = 0; i < n; ++i) {
+            name();
+            const size_t ts = type_size(uint(4));
+            const size_t values = count(ts);
+            pos += (values * ts + 3) / 4 * 4;
+            if (pos > b.size()) bad("truncated attribute");
+        }
+    };
+    uint(count_bytes);  // numrecs
+    uint64_t tag = uint(4);
+    const size_t dims = count(8);
+    if (tag != 0x0A && !(tag == 0 && dims == 0)) bad("bad dimension list tag");
+    for (size_t i = 0; i < dims; ++i) {
+        name();
+        uint(count_bytes);
+    }
+    attributes();
+    tag = uint(4);
+    const size_t vars = count(16);
+    if (tag != 0x0B && !(tag == 0 && vars == 0)) bad("bad variable list tag");
+    for (size_t i = 0; i < vars; ++i) {
+        name();
+        const size_t rank = count(count_bytes);
+        for (size_t d = 0; d < rank; ++d)
+            if (uint(count_bytes) >= dims) bad("variable uses an undefined dimension");
+        attributes();
+        type_size(uint(4));
+        uint(version == 5 ? 8 : 4);  // vsize
+        uint(version == 1 ? 4 : 8);  // begin
+    }
+}
+
 // Containers (netCDF with several variables, HDF) show no bands but list subdatasets; take the
 // one whose variable name looks like an elevation, else the first.
 DatasetPtr open_subdataset(GDALDataset& ds, std::string& chosen) {
@@ -132,6 +208,7 @@ double z_unit_from_metadata(GDALDataset& ds, GDALRasterBand& band, bool& known) 
 
 bool read_raster(const std::string& path, SourcePoints& out, std::string& why) {
     register_gdal();
+    check_netcdf_classic(path);
     QuietGdal quiet;
     DatasetPtr ds = open(path);
     if (!ds) {

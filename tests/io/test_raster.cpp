@@ -287,3 +287,19 @@ TEST(RasterBad, VrtIsNotFollowed) {
     EXPECT_READ_ERROR(path, "unrecognised file format");
     EXPECT_NE(io_test::read_error(path, "raster").find("unrecognised file format"), std::string::npos);
 }
+
+TEST(RasterBad, NetcdfWithCorruptDimensionCount) {
+    // libnetcdf crashes on this (the dimension count's high byte set); we refuse it first.
+    std::ifstream in(TERRAIN_TEST_DATA "/trinidad.nc", std::ios::binary);
+    std::string head(4096, '\0');
+    in.read(head.data(), static_cast<std::streamsize>(head.size()));
+    head[12] = static_cast<char>(0x9c);  // big-endian u32 at byte 12: number of dimensions
+    EXPECT_READ_ERROR(io_test::write_text("bad.nc", head), "corrupt netCDF header (element count larger than the file)");
+}
+
+TEST(RasterSynth, NetcdfHeaderCheckAcceptsValidFiles) {
+    // The classic-header walk must pass both real layouts: CDF-1 (trinidad) and GDAL's own output.
+    const std::string path = io_test::temp_path("v.nc");
+    write_raster(path, "netCDF", 3, 2, {1, 2, 3, 4, 5, 6});
+    EXPECT_EQ(read_points(path).points.size(), 6u);
+}
