@@ -203,7 +203,7 @@ TEST(ServeRestart, KillNineDuringABuildRerunsIt) {
     if (!pipeline_wired()) GTEST_SKIP() << "pipeline not wired: no build runs long enough to be interrupted";
     Server s({"--quiet"});
     ASSERT_TRUE(s.start());
-    const Response ok = s.post_file("/v1/terrains?format=raster&crs=EPSG:4326", TERRAIN_SAMPLES "/blanca.asc");
+    const Response ok = s.post_file("/v1/terrains?format=raster&crs=EPSG:4326", TERRAIN_TEST_DATA "/luxembourg.asc");
     ASSERT_EQ(ok.status, 202) << ok.body;
     for (int i = 0; i < 400 && s.get(ok.json()["job"]).json().value("state", "") == "queued"; ++i)
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -245,16 +245,22 @@ TEST(ServeUserPath, UploadBuildTilesMeshRefineDelete) {
     if (!pipeline_wired()) GTEST_SKIP() << "pipeline not wired";
     Server s({"--quiet"});
     ASSERT_TRUE(s.start());
-    const Response up = s.post_file("/v1/terrains?format=raster&crs=EPSG:4326&name=blanca", TERRAIN_SAMPLES "/blanca.asc");
+    const Response up = s.post_file("/v1/terrains?format=raster&crs=EPSG:4326&name=lux", TERRAIN_TEST_DATA "/luxembourg.asc");
     ASSERT_EQ(up.status, 202) << up.body;
     const std::string id = up.json()["id"];
     const json job = wait_job(s, up.json()["job"], 240);
     ASSERT_EQ(job["state"], "done") << job.dump();
     const json t = s.get("/v1/terrains/" + id).json();
     ASSERT_EQ(t["bounds"].size(), 4u);
-    // samples/blanca.asc: 300 x 300 posts around Blanca Peak (about -105.61..-105.36, 37.45..37.70)
-    EXPECT_NEAR(t["bounds"][0].get<double>(), -105.61, 0.02);
-    EXPECT_NEAR(t["bounds"][3].get<double>(), 37.70, 0.02);
+    // tests/data/luxembourg.asc: 95 x 90 cells of 30" from 5.7417 E, 49.4417 N (header), so the
+    // grid spans 5.7417..6.5333 E, 49.4417..50.1917 N; its outer cells are nodata (the country's
+    // outline), so the data bounds lie inside by a cell or two (0.0083 degrees each).
+    const double grid[4] = {5.7417, 49.4417, 6.5333, 50.1917};
+    for (int i = 0; i < 4; ++i) {
+        const double b = t["bounds"][i].get<double>(), inward = i < 2 ? b - grid[i] : grid[i] - b;
+        EXPECT_GE(inward, -1e-6) << "bounds[" << i << "] " << b << " outside the grid";
+        EXPECT_LE(inward, 0.02) << "bounds[" << i << "] " << b;
+    }
     const Response layer = s.get("/v1/terrains/" + id + "/layer.json");
     ASSERT_EQ(layer.status, 200);
     const json lj = layer.json();
@@ -270,10 +276,10 @@ TEST(ServeUserPath, UploadBuildTilesMeshRefineDelete) {
     EXPECT_EQ(static_cast<unsigned char>(tr.body[0]), 0x1f);
     EXPECT_EQ(static_cast<unsigned char>(tr.body[1]), 0x8b);
     EXPECT_EQ(s.get(tile, "-H " + shell_quote("If-None-Match: " + tr.header("etag"))).status, 304);
-    const Response m = s.get("/v1/terrains/" + id + "/mesh?bbox=-105.50,37.55,-105.48,37.57&max_error=0&format=json");
+    const Response m = s.get("/v1/terrains/" + id + "/mesh?bbox=6.10,49.80,6.16,49.84&max_error=0&format=json");
     ASSERT_EQ(m.status, 200) << m.body;
     EXPECT_FALSE(m.json()["vertices"].empty());
-    const Response r = s.curl("-X POST --data '{\"bbox\":[-105.50,37.55,-105.48,37.57],\"max_error\":0}' " +
+    const Response r = s.curl("-X POST --data '{\"bbox\":[6.10,49.80,6.16,49.84],\"max_error\":0}' " +
                               shell_quote(s.url("/v1/terrains/" + id + "/refinements")));
     ASSERT_EQ(r.status, 201) << r.body;
     EXPECT_NE(s.get("/v1/terrains/" + id + "/layer.json").json()["version"], lj["version"]);
