@@ -19,3 +19,13 @@ faces=$(( $("$cli" mesh-info "$out/blanca.ply" | python3 -c 'import json,sys; pr
 "$cli" simplify "$out/blanca.ply" --faces "$faces" --method qem --out "$out/blanca_qem.ply"
 echo "== hausdorff full vs simplified"
 "$cli" hausdorff "$out/blanca.ply" "$out/blanca_qem.ply"
+echo "== tile samples/blanca.asc -> $out/tiles (quantized-mesh pyramid + layer.json)"
+"$cli" tile samples/blanca.asc --out "$out/tiles" --quiet | python3 -c '
+import json, sys
+d = json.load(sys.stdin)
+print("%d tiles, levels 0-%d, %.1f s" % (d["tiles"], d["max_zoom"], d["total_s"]))
+for l in d["levels"]:
+    print("  z%-2d target %9.1f m  measured %7.1f m  %6d triangles  %3d tiles  %7d bytes" % (
+        l["z"], l["target_error_m"], l["measured_error_m"], l["mesh_triangles"], l["tiles"], l["bytes"]))'
+echo "== tile-info of one deepest tile"
+"$cli" tile-info "$(find "$out/tiles/$("$cli" tile-info --help >/dev/null; ls "$out/tiles" | grep -E '^[0-9]+$' | sort -n | tail -1)" -name '*.terrain' | head -1)" | head -12
