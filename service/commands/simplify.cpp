@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <iostream>
 
 #include "service/args.h"
@@ -10,7 +11,9 @@
 #include "terrain/error/hausdorff.h"
 #include "terrain/error/vertical_error.h"
 #include "terrain/mesh/mesh_io.h"
+#include "terrain/simplify/anneal.h"
 #include "terrain/simplify/methods.h"
+#include "terrain/simplify/qem.h"
 
 namespace terrain::cli {
 
@@ -20,7 +23,7 @@ static bool ends_with_ply(std::string path) {
 }
 
 static int run_simplify(const std::vector<std::string>& argv) {
-    Args args(argv, {"faces", "method", "out", "kind", "samples"}, {});
+    Args args(argv, {"faces", "method", "out", "kind", "samples", "init", "seed", "moves", "time-limit", "proposal", "field-samples"}, {});
     const std::string path = args.positional(0, "MESH file");
     if (args.positional().size() > 1) throw UsageError("simplify takes one mesh");
     const long long faces = args.get_int("faces", -1);
@@ -47,9 +50,55 @@ static int run_simplify(const std::vector<std::string>& argv) {
     if (kind == SurfaceKind::terrain && count_non_ccw_xy(input) > 0)
         throw std::runtime_error(path + ": --kind terrain needs every triangle counter-clockwise in xy");
 
+    // sa: its own options (the method table's row runs the defaults).
+    const bool sa = method_name == "sa";
+    AnnealOptions ao;
+    std::string init = "qem";
+    if (sa) {
+        init = args.get("init", "qem");
+        if (init != "qem" && init != "shortest" && init != "random")
+            throw UsageError("--init must be qem, shortest or random");
+        const long long seed = args.get_int("seed", 1);
+        if (seed < 0) throw UsageError("--seed must be >= 0");
+        ao.seed = static_cast<uint64_t>(seed);
+        const long long moves = args.get_int("moves", -1);
+        const std::string limit = args.get("time-limit", "");
+        if (moves >= 0 && !limit.empty()) throw UsageError("give --moves or --time-limit, not both");
+        if (!limit.empty()) {
+            char* end = nullptr;
+            ao.time_limit = std::strtod(limit.c_str(), &end);
+            if (end == limit.c_str() || *end != 0 || !(ao.time_limit > 0)) throw UsageError("--time-limit SEC must be > 0");
+            ao.max_moves = 0;
+        } else if (moves >= 0) {
+            if (moves < 1) throw UsageError("--moves must be >= 1");
+            ao.max_moves = static_cast<size_t>(moves);
+        }
+        const long long fs = args.get_int("field-samples", 0);
+        if (fs < 0) throw UsageError("--field-samples must be >= 0");
+        ao.field_samples = static_cast<size_t>(fs);
+        const std::string proposal = args.get("proposal", "tuned");
+        if (proposal != "tuned" && proposal != "uniform") throw UsageError("--proposal must be tuned or uniform");
+        ao.proposal = proposal == "tuned" ? AnnealProposal::tuned : AnnealProposal::uniform;
+        ao.progress = [](const AnnealProgress& p) {
+            std::cerr << "sa: " << p.moves << " moves, " << p.accepted << " accepted, T " << p.temperature
+                      << ", energy " << p.energy << ", field max " << p.field_hausdorff << ", " << p.seconds << " s"
+                      << std::endl;
+        };
+    }
+
     const auto t0 = std::chrono::steady_clock::now();
     ProgressiveMesh pm(input, kind);
-    const SimplifyResult r = method->run(pm, static_cast<size_t>(faces));
+    SimplifyResult r;
+    AnnealResult ar;
+    if (sa) {
+        const size_t target = static_cast<size_t>(faces);
+        r = init == "qem" ? simplify_qem(pm, target)
+            : init == "shortest" ? simplify_shortest_edge(pm, target)
+                                 : simplify_random(pm, target, ao.seed);
+        ar = anneal(pm, ao);
+    } else {
+        r = method->run(pm, static_cast<size_t>(faces));
+    }
     const Mesh output = compact(pm.current_mesh());
     const double time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
@@ -74,6 +123,28 @@ static int run_simplify(const std::vector<std::string>& argv) {
         {"backward", {{"max", h.backward.max}, {"mean", h.backward.mean}, {"rms", h.backward.rms}, {"samples", h.backward.samples}}},
     };
     if (!r.note.empty()) out["note"] = r.note;
+    if (sa) {
+        const double d = ar.diagonal > 0 ? 100.0 / ar.diagonal : 0;
+        out["anneal"] = {{"init", init},
+                         {"seed", ao.seed},
+                         {"proposal", ao.proposal == AnnealProposal::tuned ? "tuned" : "uniform"},
+                         {"initial_hausdorff", ar.initial_hausdorff},
+                         {"initial_hausdorff_pct", ar.initial_hausdorff * d},
+                         {"final_hausdorff", ar.final_hausdorff},
+                         {"final_hausdorff_pct", ar.final_hausdorff * d},
+                         {"moves", ar.moves},
+                         {"accepted", ar.accepted},
+                         {"acceptance_rate", ar.acceptance_rate},
+                         {"failed_proposals", ar.failed_proposals},
+                         {"rolled_back", ar.rolled_back},
+                         {"reverted", ar.reverted},
+                         {"initial_temperature", ar.initial_temperature},
+                         {"initial_energy", ar.initial_energy},
+                         {"final_energy", ar.final_energy},
+                         {"anneal_seconds", ar.seconds},
+                         {"setup_seconds", ar.setup_seconds},
+                         {"moves_per_second", ar.moves_per_second}};
+    }
     if (kind == SurfaceKind::terrain) {
         const VerticalError v = vertical_error(input, output);
         out["vertical"] = {{"max", v.max},
@@ -91,8 +162,9 @@ static int run_simplify(const std::vector<std::string>& argv) {
 
 extern const Command simplify_command = {
     "simplify", "simplify a mesh to N faces on a progressive mesh and measure the error",
-    "usage: terrain-lod simplify MESH --faces N --out OUT.ply [--method qem|shortest] [--kind terrain|general]\n"
-    "                            [--samples S]\n\n"
+    "usage: terrain-lod simplify MESH --faces N --out OUT.ply [--method qem|shortest|sa] [--kind terrain|general]\n"
+    "                            [--samples S] [--init qem|shortest|random] [--seed S]\n"
+    "                            [--moves M | --time-limit SEC] [--proposal tuned|uniform]\n\n"
     "Reads MESH (.off, .ply or .obj), simplifies it by half-edge collapses (kept vertices are input\n"
     "vertices) to exactly N faces where reachable (a mesh without border loses faces in pairs: an odd\n"
     "difference stops one face above, with a note), writes binary PLY (input PLY comments such as\n"
@@ -100,7 +172,15 @@ extern const Command simplify_command = {
     "hausdorff and hausdorff_pct (two-sided, Metro-style, % of the input's bbox diagonal), forward and\n"
     "backward {max, mean, rms, samples}; for terrain also vertical {max, rms (posts and edge crossings),\n"
     "max_at_posts, rms_at_posts, posts_outside, flipped_triangles}.\n"
-    "  --method    qem (default) or shortest; an unknown name lists the available methods\n"
+    "  --method    qem (default), shortest or sa (simulated annealing over the collapse trees from an\n"
+    "              --init solution; JSON gains anneal {initial/final true Hausdorff, moves, accepted,\n"
+    "              acceptance_rate, time}); an unknown name lists the available methods\n"
+    "  --init      sa start: qem (default), shortest or random collapses\n"
+    "  --seed      sa random seed (default 1; the same seed and --moves give the same mesh)\n"
+    "  --moves     sa move budget (default 20000); --time-limit SEC stops on time instead\n"
+    "  --proposal  sa moves: tuned (default; expand where the error is high, collapse where cheap) or\n"
+    "              uniform (the paper's)\n"
+    "  --field-samples  sa: original samples of the incremental error field (default 2 x faces)\n"
     "  --kind      terrain (2.5D: no xy flip, border kept) or general; default terrain when the\n"
     "              PLY has a frame_origin comment (written by triangulate), else general\n"
     "  --samples   measurer samples per direction (default 10 x the larger face count)",

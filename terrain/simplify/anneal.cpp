@@ -120,7 +120,7 @@ public:
         const uint32_t q = resolve(mv.q);
         if (!pm_.expand(q)) throw std::logic_error("anneal: cannot undo a collapse: " + pm_.why_not_expand(q));
         const uint32_t p = close(resolve(mv.p));
-        touch({p, mv.from, mv.to});
+        touch({p, resolve(mv.from), resolve(mv.to)});
     }
 
     // The node that stands for `id` now (see close()).
@@ -137,8 +137,8 @@ private:
     // the same collapse is made as a new node with the same geometry and cut, and p is aliased to it.
     uint32_t close(uint32_t p) {
         if (pm_.recollapse(p)) return p;
-        const CollapseNode& n = pm_.node(p);
-        const uint32_t a = n.child[0], b = n.child[1];
+        // The children may stand under other ids themselves (closed the same way by a later undo).
+        const uint32_t a = resolve(pm_.node(p).child[0]), b = resolve(pm_.node(p).child[1]);
         const uint32_t p2 = pm_.collapse(a, b);
         if (p2 == kNone) throw std::logic_error("anneal: cannot undo an expansion: " + pm_.why_not_collapse(a, b));
         alias_[p] = p2;
@@ -437,7 +437,9 @@ AnnealResult anneal(ProgressiveMesh& pm, LocalErrorField& field, const AnnealOpt
 }
 
 AnnealResult anneal(ProgressiveMesh& pm, const AnnealOptions& o) {
-    LocalErrorField field(pm, o.field_samples);
+    // 2 samples per original face by default: every move recomputes the trees it touches, and at
+    // 1-2 % of the faces those hold most of the mesh (Metro's 10 x is kept for the final measurement).
+    LocalErrorField field(pm, o.field_samples ? o.field_samples : 2 * pm.original().face_count());
     return anneal(pm, field, o);
 }
 

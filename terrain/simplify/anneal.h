@@ -59,7 +59,7 @@ struct AnnealOptions {
     double final_ratio = 1e-3;   // T at the end of the budget / t0 (geometric cooling)
     size_t moves_per_temperature = 100;  // L
     double fixed_temperature = -1;
-    size_t field_samples = 0;    // LocalErrorField forward samples (0: its default, 10 x faces)
+    size_t field_samples = 0;    // LocalErrorField forward samples (0: 2 x the original face count)
     bool keep_best = true;       // restore the best state met
     bool guard_true_hausdorff = true;  // measure true Hausdorff before/after; undo all when worse
     std::function<void(const AnnealProgress&)> progress;  // called about once per second
