@@ -265,6 +265,9 @@ TEST_F(Routes, MeshAndRefinementValidationBeforeTheBackend) {
 TEST_F(Routes, MetricsCountRequestsByRouteAndStatus) {
     start({});
     auto c = client();
+    // One keep-alive connection: the server counts a request after sending its response, so only
+    // on the same connection is the count sure to be in before the next request is read.
+    c.set_keep_alive(true);
     c.Get("/v1/terrains/" + kId + "/0/0/0.terrain");
     c.Get("/v1/terrains/" + kId + "/0/0/0.terrain");
     c.Get("/nope");

@@ -222,10 +222,16 @@ TEST(ServeLifecycle, HealthReadinessMetricsAndGracefulStop) {
     EXPECT_EQ(ready.status, 200);
     EXPECT_TRUE(ready.json()["ready"].get<bool>());
     s.get("/v1/terrains");
-    const Response m = s.get("/metrics");
+    // A request is counted after its response is sent: poll briefly for the count to land.
+    const std::string line = "terrain_http_requests_total{route=\"terrains\",method=\"GET\",status=\"200\"} 1";
+    Response m;
+    for (int i = 0; i < 40; ++i) {
+        m = s.get("/metrics");
+        if (m.body.find(line) != std::string::npos) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
     EXPECT_EQ(m.status, 200);
-    EXPECT_NE(m.body.find("terrain_http_requests_total{route=\"terrains\",method=\"GET\",status=\"200\"} 1"), std::string::npos)
-        << m.body;
+    EXPECT_NE(m.body.find(line), std::string::npos) << m.body;
     EXPECT_NE(m.body.find("terrain_jobs{state=\"running\"} 0"), std::string::npos);
     // CORS preflight as a browser sends it.
     const Response pre = s.curl("-X OPTIONS -H 'Origin: https://viewer.example' -H 'Access-Control-Request-Method: GET' " +

@@ -332,9 +332,13 @@ TEST_F(ServiceTest, MetricsCountJobsAndTiles) {
     start(fx.pipeline());
     const json accepted = upload("format=xyz&crs=EPSG:4326", kXyz);
     wait_job(accepted["job"]);
-    tile(accepted["id"], 0, 0, 0);
-    tile(accepted["id"], 0, 0, 0);
-    auto m = client().Get("/metrics");
+    // One keep-alive connection: requests are counted after their response is sent.
+    auto c = client();
+    c.set_keep_alive(true);
+    const std::string path = "/v1/terrains/" + accepted["id"].get<std::string>() + "/0/0/0.terrain";
+    c.Get(path);
+    c.Get(path);
+    auto m = c.Get("/metrics");
     EXPECT_NE(m->body.find("terrain_jobs{state=\"done\"} 1"), std::string::npos) << m->body;
     EXPECT_NE(m->body.find("terrain_tiles_served_total 2"), std::string::npos);
     EXPECT_NE(m->body.find("terrain_tile_cache_requests_total{result=\"hit\"} 1"), std::string::npos);
