@@ -14,14 +14,8 @@ extern const Command simplify_command;
 
 const std::vector<Command>& commands() {
     static const std::vector<Command> all = {
-        tile_command,
-        mesh_info_command,
-        info_command,
-        triangulate_command,
-        serve_command,
-        tile_info_command,
-        hausdorff_command,
-        simplify_command,
+        info_command, triangulate_command, simplify_command, hausdorff_command,
+        tile_command, tile_info_command, mesh_info_command, serve_command,
     };
     return all;
 }
