@@ -2,7 +2,7 @@
 // true two-sided Hausdorff (Metro-style measurer, % of the bbox diagonal) at a fixed face count for
 // QEM, shortest edge, SA from random collapses, SA from QEM (tuned and the paper's uniform proposal),
 // plus an ablation of the annealing energy. A bench CLI printing markdown tables:
-//   bench_anneal [--meshes cow,bunny,terrain] [--ratios 10,5,2,1] [--moves M] [--ablation 0|1]
+//   bench_anneal [--meshes cow,bunny,terrain] [--ratios 10,5,2,1] [--moves M] [--ablation 0|1] [--acceptance A]
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -72,20 +72,23 @@ int main(int argc, char** argv) {
     std::string meshes = "cow,bunny,terrain", ratios = "10,5,2,1";
     size_t moves = 2000;
     bool ablation = true;
+    double acceptance = AnnealOptions{}.initial_acceptance;
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string k = argv[i], v = argv[i + 1];
         if (k == "--meshes") meshes = v;
         else if (k == "--ratios") ratios = v;
         else if (k == "--moves") moves = std::strtoull(v.c_str(), nullptr, 10);
         else if (k == "--ablation") ablation = v != "0";
+        else if (k == "--acceptance") acceptance = std::strtod(v.c_str(), nullptr);
         else {
-            std::fprintf(stderr, "usage: bench_anneal [--meshes cow,bunny,terrain] [--ratios 10,5,2,1] [--moves M] [--ablation 0|1]\n");
+            std::fprintf(stderr, "usage: bench_anneal [--meshes cow,bunny,terrain] [--ratios 10,5,2,1] [--moves M] [--ablation 0|1] [--acceptance A]\n");
             return 2;
         }
     }
     AnnealOptions base;
     base.max_moves = moves;
-    std::printf("moves per run: %zu (tuned proposal unless noted), seed 1\n\n", moves);
+    base.initial_acceptance = acceptance;
+    std::printf("moves per run: %zu (tuned proposal unless noted), seed 1, initial acceptance %g\n\n", moves, acceptance);
     std::printf("| mesh | faces | %% | QEM | shortest | SA random init | SA QEM init (tuned) | SA QEM init (uniform) | SA-QEM / QEM | moves/s (tuned) | acceptance |\n");
     std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
     std::vector<Input> inputs;

@@ -345,17 +345,22 @@ AnnealResult anneal(ProgressiveMesh& pm, LocalErrorField& field, const AnnealOpt
     if (o.fixed_temperature >= 0) {
         t0 = o.fixed_temperature;
     } else if (t0 <= 0) {
-        double up = 0;
-        size_t n_up = 0;
+        // The median uphill |dE|, not the mean: a few moves that wreck the surface dominate the mean
+        // and would make T0 so hot that almost every move is taken.
+        std::vector<double> up;
         Move mv;
         for (size_t i = 0; i < o.calibration_moves; ++i) {
             if (!an.propose(mv, AnnealProposal::uniform)) continue;
             const double d = an.energy() - e;
             an.undo(mv);
-            if (d > 0) up += d, ++n_up;
+            if (d > 0) up.push_back(d);
         }
-        const double mean_up = n_up ? up / double(n_up) : 1e-6 * r.diagonal;
-        t0 = mean_up / std::log(1.0 / std::clamp(o.initial_acceptance, 1e-6, 1 - 1e-6));
+        double typical = 1e-6 * r.diagonal;
+        if (!up.empty()) {
+            std::nth_element(up.begin(), up.begin() + up.size() / 2, up.end());
+            typical = up[up.size() / 2];
+        }
+        t0 = typical / std::log(1.0 / std::clamp(o.initial_acceptance, 1e-6, 1 - 1e-6));
         e = an.energy();
     }
     r.initial_temperature = t0;

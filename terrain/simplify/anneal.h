@@ -50,11 +50,11 @@ struct AnnealOptions {
     size_t candidates = 8;       // samples per choice for the tuned proposal
     AnnealEnergy energy = AnnealEnergy::power_mean;
     double power = 12;           // p of the power mean
-    // Temperature: t0 <= 0 means automatic (from sampled |dE| of random moves, so that an average
+    // Temperature: t0 <= 0 means automatic (from sampled |dE| of random moves, so that a median
     // uphill move is accepted with probability `initial_acceptance`). fixed_temperature >= 0 keeps
     // T constant (0: only moves that do not raise the energy are taken).
     double t0 = 0;
-    double initial_acceptance = 0.5;
+    double initial_acceptance = 0.2;
     size_t calibration_moves = 60;
     double final_ratio = 1e-3;   // T at the end of the budget / t0 (geometric cooling)
     size_t moves_per_temperature = 100;  // L
