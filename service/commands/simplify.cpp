@@ -177,7 +177,7 @@ extern const Command simplify_command = {
     "              acceptance_rate, time}); an unknown name lists the available methods\n"
     "  --init      sa start: qem (default), shortest or random collapses\n"
     "  --seed      sa random seed (default 1; the same seed and --moves give the same mesh)\n"
-    "  --moves     sa move budget (default 20000); --time-limit SEC stops on time instead\n"
+    "  --moves     sa move budget (default 2000); --time-limit SEC stops on time instead\n"
     "  --proposal  sa moves: tuned (default; expand where the error is high, collapse where cheap) or\n"
     "              uniform (the paper's)\n"
     "  --field-samples  sa: original samples of the incremental error field (default 2 x faces)\n"

@@ -43,7 +43,7 @@ struct AnnealProgress {
 
 struct AnnealOptions {
     uint64_t seed = 1;
-    size_t max_moves = 20000;    // proposals evaluated (0: no move budget, needs time_limit)
+    size_t max_moves = 2000;     // proposals evaluated (0: no move budget, needs time_limit)
     double time_limit = 0;       // seconds (0: none)
     double target_error = 0;     // stop once the field's two-sided max is <= this (0: never)
     AnnealProposal proposal = AnnealProposal::tuned;
