@@ -14,6 +14,15 @@ using namespace terrain;
 
 namespace {
 
+// The sanitizer build is ~5-10x slower: fewer moves there (the properties hold for any count).
+size_t moves(size_t n) {
+#ifdef TERRAIN_SANITIZED_BUILD
+    return std::max<size_t>(20, n / 4);
+#else
+    return n;
+#endif
+}
+
 const Mesh& cow() {
     static const Mesh m = read_mesh(TERRAIN_TEST_DATA "/cgal_cow.off");
     return m;
@@ -50,7 +59,7 @@ TEST(Anneal, IncrementalEnergyEqualsFreshField) {
         simplify_qem(pm, 116);
         const size_t faces = pm.face_count();
         LocalErrorField field(pm, 12000);
-        AnnealOptions o = raw(80, 7);
+        AnnealOptions o = raw(80, 7);  // not scaled: needs both accepted and rejected moves
         o.proposal = prop;
         o.t0 = 1e-3 * 0.5;  // warm: both accepted and rejected (undone) moves happen
         const AnnealResult r = anneal(pm, field, o);
@@ -76,7 +85,7 @@ TEST(Anneal, ZeroTemperatureNeverRaisesTheEnergy) {
     ProgressiveMesh pm(cow(), SurfaceKind::general);
     simplify_qem(pm, 58);
     LocalErrorField field(pm, 12000);
-    AnnealOptions o = raw(15, 0);
+    AnnealOptions o = raw(moves(15), 0);
     o.fixed_temperature = 0;
     double e = anneal_energy(pm, field, o);
     size_t accepted = 0;
@@ -97,7 +106,7 @@ TEST(Anneal, SameSeedSameMeshDifferentSeedDifferentMesh) {
     auto run = [](uint64_t seed) {
         ProgressiveMesh pm(cow(), SurfaceKind::general);
         simplify_qem(pm, 116);
-        AnnealOptions o = raw(50, seed);
+        AnnealOptions o = raw(moves(50), seed);
         anneal(pm, o);
         EXPECT_EQ(pm.face_count(), 116u);
         return pm.current_mesh();
@@ -113,7 +122,7 @@ TEST(Anneal, RandomInitKeepsSizeAndManifold) {
     EXPECT_EQ(pm.face_count(), 290u) << s.note;
     const double before = hausdorff(cow(), pm.current_mesh()).hausdorff;
     AnnealOptions o;
-    o.max_moves = 250;
+    o.max_moves = moves(250);
     const AnnealResult r = anneal(pm, o);
     EXPECT_EQ(pm.face_count(), 290u);
     const Mesh out = pm.current_mesh();
@@ -132,7 +141,7 @@ TEST(Anneal, NeverWorseThanQemStartOnCow) {
         simplify_qem(pm, target);
         const double qem = hausdorff(cow(), pm.current_mesh()).hausdorff;
         AnnealOptions o;
-        o.max_moves = 150;
+        o.max_moves = moves(150);
         const AnnealResult r = anneal(pm, o);
         const Mesh out = pm.current_mesh();
         EXPECT_EQ(out.face_count(), target);
@@ -156,7 +165,7 @@ TEST(Anneal, NeverWorseThanQemStartOnCow) {
 TEST(Anneal, TerrainTinHasNoFlipAndKeepsItsArea) {
     ProgressiveMesh pm(blanca(), SurfaceKind::terrain);
     simplify_qem(pm, 70);
-    AnnealOptions o = raw(150, 3);
+    AnnealOptions o = raw(moves(150), 3);
     o.proposal = AnnealProposal::uniform;
     anneal(pm, o);
     o.proposal = AnnealProposal::tuned;
