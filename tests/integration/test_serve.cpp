@@ -158,7 +158,8 @@ json wait_job(const Server& s, const std::string& job, double seconds) {
 
 // Every listed terrain is either ready and serves layer.json, or not ready and serves nothing.
 void expect_nothing_half_built(const Server& s) {
-    for (const json& t : s.get("/v1/terrains").json()["terrains"]) {
+    const json list = s.get("/v1/terrains").json();  // a named value: the loop must not iterate a dead temporary
+    for (const json& t : list["terrains"]) {
         const Response layer = s.get("/v1/terrains/" + t["id"].get<std::string>() + "/layer.json");
         if (t["state"] == "ready") {
             EXPECT_EQ(layer.status, 200) << t.dump();
