@@ -11,6 +11,7 @@
 #include <memory>
 #include <vector>
 
+#include "terrain/mesh/distance.h"
 #include "terrain/mesh/mesh.h"
 
 namespace terrain {
@@ -84,9 +85,5 @@ DistanceStats measure_distances(const std::vector<SurfaceSample>& samples, const
 
 // The two-sided Metro measurement of A against B. Throws std::invalid_argument for an empty mesh.
 HausdorffResult hausdorff(const Mesh& a, const Mesh& b, const SamplingOptions& options = {}, unsigned threads = 0);
-
-// Exact distance from p to triangle abc (closest point by Voronoi regions; works for degenerate
-// triangles too). Used by the incremental error field and as the reference in tests.
-double point_triangle_distance(Vec3 p, Vec3 a, Vec3 b, Vec3 c);
 
 }  // namespace terrain

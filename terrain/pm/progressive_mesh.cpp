@@ -9,6 +9,8 @@
 // them, and only then the operation is applied, so a refused operation changes nothing.
 #include "terrain/pm/progressive_mesh.h"
 
+#include "terrain/mesh/distance.h"
+
 #include <zlib.h>
 
 #include <algorithm>
@@ -51,30 +53,6 @@ double max_edge2_xy(Vec3 a, Vec3 b, Vec3 c) {
 }
 double max_edge2(Vec3 a, Vec3 b, Vec3 c) {
     return std::max({dot(a - b, a - b), dot(b - c, b - c), dot(c - a, c - a)});
-}
-
-// Closest distance from p to triangle abc (region test on the barycentric parameters).
-double point_triangle_distance(Vec3 p, Vec3 a, Vec3 b, Vec3 c) {
-    const Vec3 ab = b - a, ac = c - a, ap = p - a;
-    const double d1 = dot(ab, ap), d2 = dot(ac, ap);
-    if (d1 <= 0 && d2 <= 0) return length(ap);
-    const Vec3 bp = p - b;
-    const double d3 = dot(ab, bp), d4 = dot(ac, bp);
-    if (d3 >= 0 && d4 <= d3) return length(bp);
-    const double vc = d1 * d4 - d3 * d2;
-    if (vc <= 0 && d1 >= 0 && d3 <= 0) return length(p - (a + ab * (d1 / (d1 - d3))));
-    const Vec3 cp = p - c;
-    const double d5 = dot(ab, cp), d6 = dot(ac, cp);
-    if (d6 >= 0 && d5 <= d6) return length(cp);
-    const double vb = d5 * d2 - d1 * d6;
-    if (vb <= 0 && d2 >= 0 && d6 <= 0) return length(p - (a + ac * (d2 / (d2 - d6))));
-    const double va = d3 * d6 - d5 * d4;
-    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
-        return length(p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)))));
-    const double denom = va + vb + vc;
-    if (!(std::abs(denom) > 0)) return std::min({length(ap), length(bp), length(cp)});
-    const double v = vb / denom, w = vc / denom;
-    return length(p - (a + ab * v + ac * w));
 }
 
 int corner_index(const std::array<uint32_t, 3>& c, uint32_t v) {
