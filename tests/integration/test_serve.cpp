@@ -163,6 +163,9 @@ void expect_nothing_half_built(const Server& s) {
         const Response layer = s.get("/v1/terrains/" + t["id"].get<std::string>() + "/layer.json");
         if (t["state"] == "ready") {
             EXPECT_EQ(layer.status, 200) << t.dump();
+        } else if (layer.status == 200) {
+            // The build finished between the listing and this request: it must be ready now.
+            EXPECT_EQ(s.get("/v1/terrains/" + t["id"].get<std::string>()).json().value("state", ""), "ready") << t.dump();
         } else {
             EXPECT_EQ(layer.status, 409) << t.dump();
         }
