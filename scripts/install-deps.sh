@@ -21,8 +21,10 @@ BUILD_PKGS=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 curl ca-certificates
 )
-# Driven from outside the binary by the tests and the walkthrough.
-TEST_PKGS=( wrk )
+# Driven from outside the binary by the tests and the walkthrough: wrk for load, Debian's chromium
+# for the viewer's browser test (playwright-core drives it; it never downloads a browser), clang with
+# its runtime for the libFuzzer targets, valgrind for memcheck of the integration path.
+TEST_PKGS=( wrk chromium clang libclang-rt-14-dev valgrind )
 RUNTIME_PKGS=(
   libpcl-common1.13 libpcl-io1.13 libpcl-filters1.13 libpcl-kdtree1.13 libpcl-search1.13
   libgdal32 libproj25 proj-data libgeographiclib23 libcpp-httplib0.11
@@ -37,4 +39,9 @@ esac
 
 $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends "${pkgs[@]}" >/dev/null
+# The viewer's CesiumJS and the browser test's playwright-core come from the npm registry
+# (installed as the user by the build, not here); use the machine's Node.js if it has one, else Debian's.
+if [ "$mode" = all ] && ! command -v npm >/dev/null; then
+  $SUDO apt-get install -y -qq --no-install-recommends nodejs npm >/dev/null
+fi
 echo "install-deps ($mode): done"
