@@ -11,6 +11,7 @@
 #include <memory>
 
 #include "api/problem.h"
+#include "api/static_files.h"
 #include "api/validate.h"
 
 namespace terrain::api {
@@ -241,6 +242,17 @@ struct Api {
         });
     }
 
+    // The viewer's own files revalidate on every load (they change with the server); CesiumJS's
+    // build is versioned by the lockfile and can be cached for a while.
+    void static_file(const char* route, const Request& req, Response& res, bool cesium) {
+        run(route, req, res, [&] {
+            StaticFile f = cesium ? cesium_file(config.viewer_dir, req.matches[1]) : viewer_file(config.viewer_dir, req.matches[1]);
+            res.set_header("Cache-Control", cesium ? "public, max-age=3600" : "no-cache");
+            res.status = 200;
+            res.set_content(std::move(f.body), f.content_type);
+        });
+    }
+
     void install(httplib::Server& svr, std::shared_ptr<Api> self) {
         svr.set_payload_max_length(config.max_upload_bytes);
         svr.set_pre_routing_handler([self](const Request& req, Response& res) {
@@ -315,6 +327,15 @@ struct Api {
                 res.set_content(self->metrics.text() + self->backend.metrics_text(), "text/plain; version=0.0.4");
             });
         });
+
+        svr.Get("/", [self](const Request& req, Response& res) {
+            self->run("viewer", req, res, [&] { res.set_redirect("/viewer/", 302); });
+        });
+        svr.Get("/viewer", [self](const Request& req, Response& res) {
+            self->run("viewer", req, res, [&] { res.set_redirect("/viewer/", 301); });
+        });
+        svr.Get(R"(/viewer/(.*))", [self](const Request& req, Response& res) { self->static_file("viewer", req, res, false); });
+        svr.Get(R"(/cesium/(.*))", [self](const Request& req, Response& res) { self->static_file("cesium", req, res, true); });
 
         svr.Post("/v1/terrains", [self](const Request& req, Response& res, const httplib::ContentReader& reader) {
             self->upload(req, res, &reader);

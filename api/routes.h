@@ -23,6 +23,7 @@ struct RouteConfig {
     size_t max_upload_bytes = 512ull << 20;
     size_t max_json_bytes = 1 << 20;        // refinement bodies
     int tile_max_age = 86400;               // Cache-Control max-age of a tile URL that names the current version
+    std::string viewer_dir;                 // browser viewer served at /viewer/ and /cesium/ (api/static_files.h); "" = none
     FILE* log = stderr;                     // one JSON line per request; nullptr = no request log
 };
 

@@ -9,6 +9,9 @@ case "$kind" in
   asan) flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DTERRAIN_SANITIZE=ON -DTERRAIN_BENCH=OFF) ;;
   *) echo "usage: scripts/build.sh [release|asan]" >&2; exit 2 ;;
 esac
+# The viewer's CesiumJS and the browser test's playwright-core (npm ci as this user; skipped when
+# up to date). Without them the API still builds and runs; the browser test fails and says why.
+bash scripts/viewer-deps.sh || echo "warning: viewer npm packages not installed (scripts/viewer-deps.sh failed)" >&2
 jobs=${TERRAIN_JOBS:-$(nproc)}
 # ccache hits across checkouts in other folders (CI clones), debug builds included.
 export CCACHE_BASEDIR=${CCACHE_BASEDIR:-$PWD} CCACHE_NOHASHDIR=${CCACHE_NOHASHDIR:-1}

@@ -1,6 +1,7 @@
 #include "service/config.h"
 
 #include <charconv>
+#include <filesystem>
 #include <stdexcept>
 
 #include "service/args.h"
@@ -27,9 +28,24 @@ const char* const kServeUsage =
     "  --write-timeout S    TERRAIN_LOD_WRITE_TIMEOUT seconds, default 30\n"
     "  --idle-timeout S     TERRAIN_LOD_IDLE_TIMEOUT  keep-alive seconds, default 5\n"
     "  --tile-cache SIZE    TERRAIN_LOD_TILE_CACHE    bytes of tiles cached in memory, default 64M; 0 = off\n"
+    "  --viewer DIR         TERRAIN_LOD_VIEWER        browser viewer served at / (default: the installed or source viewer/)\n"
     "  --quiet                                        no per-request log lines on stderr\n\n"
     "Logs one JSON line per request on stderr. SIGINT/SIGTERM stop it; builds still running are\n"
     "run again at the next start.";
+
+std::string default_viewer_dir() {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    std::vector<fs::path> candidates;
+    const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+    if (!ec) candidates.push_back(exe.parent_path().parent_path() / "share" / "terrain-lod" / "viewer");
+#ifdef TERRAIN_LOD_VIEWER_SOURCE
+    candidates.push_back(TERRAIN_LOD_VIEWER_SOURCE);
+#endif
+    for (const fs::path& d : candidates)
+        if (fs::is_regular_file(d / "index.html", ec)) return d.string();
+    return "";
+}
 
 size_t parse_size(const std::string& text) {
     if (text.empty()) throw std::invalid_argument("empty size");
@@ -55,7 +71,7 @@ ServeConfig parse_serve_config(const std::vector<std::string>& argv, const Geten
         {"max-jobs", "TERRAIN_LOD_MAX_JOBS"}, {"token", "TERRAIN_LOD_TOKEN"},
         {"cors", "TERRAIN_LOD_CORS_ORIGINS"}, {"read-timeout", "TERRAIN_LOD_READ_TIMEOUT"},
         {"write-timeout", "TERRAIN_LOD_WRITE_TIMEOUT"}, {"idle-timeout", "TERRAIN_LOD_IDLE_TIMEOUT"},
-        {"tile-cache", "TERRAIN_LOD_TILE_CACHE"},
+        {"tile-cache", "TERRAIN_LOD_TILE_CACHE"}, {"viewer", "TERRAIN_LOD_VIEWER"},
     };
     std::set<std::string> value_options;
     for (auto& n : names) value_options.insert(n[0]);
@@ -127,6 +143,16 @@ ServeConfig parse_serve_config(const std::vector<std::string>& argv, const Geten
             start = comma + 1;
         }
         if (c.cors_origins.empty()) throw UsageError(source + " names no origin");
+    }
+    // A viewer named explicitly must exist (a typo should not start a server without it); the
+    // default may be absent: /viewer/ then answers 404 viewer-not-installed.
+    if (auto v = value("viewer", source)) {
+        std::error_code ec;
+        if (!std::filesystem::is_regular_file(std::filesystem::path(*v) / "index.html", ec))
+            throw UsageError(source + " '" + *v + "' is not a viewer folder (no index.html in it)");
+        c.viewer_dir = *v;
+    } else {
+        c.viewer_dir = default_viewer_dir();
     }
     c.log_requests = !args.has("quiet");
     return c;

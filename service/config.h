@@ -24,6 +24,7 @@ struct ServeConfig {
     int idle_timeout = 5;                   // --idle-timeout: keep-alive seconds between requests
     size_t tile_cache = 64ull << 20;        // --tile-cache: bytes of tiles kept in memory (0 = off)
     bool log_requests = true;               // --quiet turns the per-request JSON log off
+    std::string viewer_dir;                 // --viewer, TERRAIN_LOD_VIEWER: browser viewer folder; default_viewer_dir() if unset
 };
 
 using Getenv = std::function<const char*(const char*)>;
@@ -32,6 +33,10 @@ using Getenv = std::function<const char*(const char*)>;
 ServeConfig parse_serve_config(const std::vector<std::string>& argv, const Getenv& getenv);
 // "512M", "2G", "1048576" -> bytes; throws std::invalid_argument.
 size_t parse_size(const std::string& text);
+
+// The viewer folder when --viewer is not given: <exe>/../share/terrain-lod/viewer (cmake --install),
+// else the source tree's viewer/ (a build tree binary); "" when neither has an index.html.
+std::string default_viewer_dir();
 
 extern const char* const kServeUsage;
 

@@ -53,11 +53,13 @@ static int run_serve(const std::vector<std::string>& argv) {
     ho.routes.cors_origins = c.cors_origins;
     ho.routes.max_upload_bytes = c.max_upload;
     ho.routes.log = c.log_requests ? stderr : nullptr;
+    ho.routes.viewer_dir = c.viewer_dir;
     service::HttpServer http(svc, ho);
     const int port = http.start();
     std::cout << nlohmann::json({{"listening", "http://" + c.bind + ":" + std::to_string(port)},
                                  {"port", port},
                                  {"data_dir", c.data_dir},
+                                 {"viewer", c.viewer_dir.empty() ? nlohmann::json() : nlohmann::json(c.viewer_dir)},
                                  {"pipeline", svc.readiness()["pipeline"]}})
               << std::endl;
 
