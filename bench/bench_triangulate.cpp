@@ -3,6 +3,8 @@
 // resident-set high-water mark (VmHWM, /proc/self/status; reset through /proc/self/clear_refs)
 // over the resident size before the step, divided by the point count.
 // Targets: triangulation >= 1 M points/s, <= 150 bytes per point at peak.
+// Rasters are triangulated cell by cell (terrain/triangulate/grid.cpp); the general CGAL run on the
+// same points is reported beside it.
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
@@ -69,19 +71,26 @@ static void BM_IngestTrinidad(benchmark::State& state) {
 }
 BENCHMARK(BM_IngestTrinidad)->Unit(benchmark::kMillisecond)->Iterations(2)->UseRealTime();
 
+// Rasters go cell by cell (arg 1: the grid path, as the CLI and the service run it); arg 0 forces
+// the general CGAL Delaunay triangulation on the same points, side by side.
 static void BM_TriangulateTrinidad(benchmark::State& state) {
     const IngestResult& r = trinidad();
     TriangulateOptions opt;
     opt.post_spacing = r.post_spacing_m;
+    if (state.range(0)) opt.grid_width = r.raster_width, opt.grid_cells = &r.raster_cells;
     size_t tris = 0;
+    std::string method;
     const long before = reset_peak();
     for (auto _ : state) {
-        Mesh m = triangulate(r.enu, opt);
+        TriangulateStats st;
+        Mesh m = triangulate(r.enu, opt, &st);
         tris = m.triangles.size();
+        method = st.method;
         benchmark::DoNotOptimize(m.triangles.data());
     }
     const long grown = peak_bytes() - before;
     const double n = static_cast<double>(r.enu.size());
+    state.SetLabel(method);
     state.counters["points"] = n;
     state.counters["triangles"] = static_cast<double>(tris);
     state.counters["points_per_s"] =
@@ -89,7 +98,7 @@ static void BM_TriangulateTrinidad(benchmark::State& state) {
     // Includes the returned mesh (positions copy and triangles), not the input points.
     state.counters["peak_bytes_per_point"] = static_cast<double>(grown) / n;
 }
-BENCHMARK(BM_TriangulateTrinidad)->Unit(benchmark::kMillisecond)->Iterations(2)->UseRealTime();
+BENCHMARK(BM_TriangulateTrinidad)->ArgName("grid")->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->Iterations(2)->UseRealTime();
 
 // The local-spacing hole rule (point clouds) on the same points: one more pass over the edges.
 static void BM_TriangulateTrinidadLocalRule(benchmark::State& state) {

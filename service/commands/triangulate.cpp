@@ -42,6 +42,7 @@ static int run_triangulate(const std::vector<std::string>& argv) {
     const auto t1 = clock::now();
     // Rasters: one spacing, the cell size. Clouds (and thinned rasters): local spacing per vertex.
     if (r.is_raster() && io.voxel_size <= 0) to.post_spacing = r.post_spacing_m;
+    if (!r.raster_cells.empty()) to.grid_width = r.raster_width, to.grid_cells = &r.raster_cells;
     TriangulateStats st;
     const Mesh tin = triangulate(r.enu, to, &st);
     const auto t2 = clock::now();
@@ -70,6 +71,7 @@ static int run_triangulate(const std::vector<std::string>& argv) {
         {"points", r.enu.size()},
         {"vertices", mesh.vertex_count()},
         {"triangles", mesh.face_count()},
+        {"method", st.method},
         {"dropped_long_triangles", st.dropped_long_triangles},
         {"isolated_points_dropped", st.unused_vertices},
         {"hole_rule", to.max_edge_factor <= 0 ? nlohmann::json("off")

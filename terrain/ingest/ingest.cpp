@@ -242,6 +242,7 @@ IngestResult ingest_points(SourcePoints src, const IngestOptions& opt, const std
         r.counts.thinned = ingest_detail::voxel_thin(r.enu, opt.voxel_size);
         filtered = true;
     }
+    if (r.is_raster() && !filtered) r.raster_cells = std::move(src.raster_cells);
     if (filtered) {
         check_count(r.enu.size(), label, " left after filtering");
         r.lonlath = r.frame.reverse(r.enu);

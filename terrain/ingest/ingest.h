@@ -65,6 +65,9 @@ struct IngestResult {
     double z_to_metres = 1.0;
     std::string z_units_source;       // "file", "option" or "assumed" (file says nothing: taken as given)
     int raster_width = 0, raster_height = 0;
+    // Rasters whose posts were not filtered: the cell (row * raster_width + column) of each point,
+    // so the TIN can be cut cell by cell (TriangulateOptions::grid_cells). Empty otherwise.
+    std::vector<uint32_t> raster_cells;
     IngestCounts counts;
     VerticalDatumReport vertical;
     // Typical distance between neighbouring posts, metres: for rasters the larger cell side at the

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -25,6 +26,8 @@ struct SourcePoints {
     int raster_width = 0, raster_height = 0;
     double cell_size_x = 0, cell_size_y = 0;
     size_t nodata_cells = 0;       // cells skipped as nodata (they become holes, never points)
+    // rasters only: the cell of each point, row * raster_width + column (the grid the TIN is cut from)
+    std::vector<uint32_t> raster_cells;
     size_t declared_points = 0;    // point count the header declares (LAS), else points.size()
 };
 

@@ -285,6 +285,7 @@ bool read_raster(const std::string& path, SourcePoints& out, std::string& why) {
     std::vector<double> buf(static_cast<size_t>(rows) * w);
     std::vector<unsigned char> mbuf(mask ? buf.size() : 0);
     r.points.reserve(std::min<size_t>(static_cast<size_t>(w) * h, size_t{1} << 26));
+    r.raster_cells.reserve(r.points.capacity());
 
     for (int y0 = 0; y0 < h; y0 += rows) {
         const int n = std::min(rows, h - y0);
@@ -313,6 +314,7 @@ bool read_raster(const std::string& path, SourcePoints& out, std::string& why) {
                     continue;
                 }
                 r.points.push_back({gt[0] + px * gt[1] + py * gt[2], gt[3] + px * gt[4] + py * gt[5], z});
+                r.raster_cells.push_back(static_cast<uint32_t>(static_cast<size_t>(y0 + j) * w + i));
             }
         }
     }

@@ -8,6 +8,7 @@
 // output triangles (24 B per point, reserved at their exact count); the output positions are
 // copied after the triangulation is freed. Measured peak on trinidad.nc: about 173 B per point.
 #include "terrain/triangulate/delaunay.h"
+#include "terrain/triangulate/grid.h"
 
 #include <CGAL/Delaunay_triangulation_2.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -97,7 +98,18 @@ Mesh triangulate(const std::vector<Vec3>& enu, const TriangulateOptions& opt, Tr
     TriangulateStats stats;
     stats.points = n;
     std::vector<Triangle> triangles;
-    {
+    // Raster posts: cut the grid when it is a valid Delaunay TIN as laid out (the local hole rule
+    // needs the general triangulation's edge lengths, so it stays on the general path).
+    if (opt.grid_cells && (opt.post_spacing > 0 || opt.max_edge_factor <= 0)) {
+        TriangulateStats grid_stats = stats;
+        if (auto t = triangulate_detail::triangulate_grid(enu, opt.grid_width, *opt.grid_cells, opt, grid_stats)) {
+            triangles = std::move(*t);
+            stats = grid_stats;
+            stats.method = "grid";
+        }
+    }
+    if (stats.method.empty()) {
+        stats.method = "delaunay";
         Dt dt;
         {
             std::vector<uint32_t> order(n);

@@ -3,7 +3,9 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "terrain/mesh/mesh.h"
@@ -24,6 +26,13 @@ struct TriangulateOptions {
     // and an edge is too long when longer than max_edge_factor * the larger of its two ends' spacings,
     // so sparse regions keep their triangles while gaps between dense ones are cut.
     double post_spacing = 0;
+    // Raster posts: grid_cells[i] = row * grid_width + column of point i (IngestResult::raster_cells).
+    // With a fixed post_spacing (or no hole rule) the TIN is then cut cell by cell in O(n), each
+    // cell split along its Delaunay diagonal (exact in-circle test), and every edge between cells is
+    // checked to be locally Delaunay; if any is not (a strongly sheared grid), or the cells fold, the
+    // general triangulation runs instead. Null: the general CGAL Delaunay triangulation.
+    int grid_width = 0;
+    const std::vector<uint32_t>* grid_cells = nullptr;
 };
 
 struct TriangulateStats {
@@ -33,6 +42,7 @@ struct TriangulateStats {
     size_t unused_vertices = 0;         // vertices left in no triangle (isolated by the hole rule)
     double fixed_max_edge = 0;          // max_edge_factor * post_spacing in fixed mode, else 0
     double median_local_spacing = 0;    // median of the per-vertex spacings in local mode, else 0
+    std::string method;                 // "grid" (cell by cell) or "delaunay" (CGAL, general points)
 };
 
 // Triangulates `enu` (x east, y north, z up; metres). The mesh keeps every input point at its index

@@ -117,7 +117,9 @@ TEST(CliTriangulate, LuxembourgPly) {
     const Mesh m = read_ply(out);
     EXPECT_EQ(j["triangles"].get<size_t>(), m.face_count());
     EXPECT_EQ(j["vertices"].get<size_t>(), m.vertex_count());
-    EXPECT_GT(j["dropped_long_triangles"].get<size_t>(), 0u);
+    // A raster is cut cell by cell: no edge is longer than a cell's diagonal, none is dropped.
+    EXPECT_EQ(j["method"], "grid");
+    EXPECT_EQ(j["dropped_long_triangles"].get<size_t>(), 0u);
     EXPECT_TRUE(j.contains("time_ms"));
     EXPECT_EQ(j["bounds"].size(), 4u);
     EXPECT_EQ(validate_manifold(m), "");
