@@ -13,6 +13,9 @@ endif()
 option(TERRAIN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(TERRAIN_TESTS "Build the tests" ON)
 option(TERRAIN_BENCH "Build the benchmarks" ON)
+# libFuzzer harnesses of the parsers (tests/fuzz, scripts/fuzz.sh). Needs clang; every TU gets
+# coverage instrumentation plus ASan/UBSan, so use a build directory of its own.
+option(TERRAIN_FUZZ "Build the libFuzzer targets (clang only)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -23,6 +26,13 @@ endif()
 add_compile_options(-Wall -Wextra)
 if(TERRAIN_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(TERRAIN_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "TERRAIN_FUZZ needs clang: CC=clang CXX=clang++ cmake -DTERRAIN_FUZZ=ON ...")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -50,8 +50,13 @@ static void probe_las(const std::vector<char>& h, uint64_t file_size) {
     if (offset < header_size || offset > file_size)
         throw invalid("LAS offset to point data " + std::to_string(offset) + " lies outside the header/file (" +
                       std::to_string(file_size) + " bytes)");
+    // The same count the reader uses (terrain/io/las_reader.cpp): LAS 1.4 takes the 64-bit field
+    // when it is set or the format is 6-10 (whose legacy field must be 0).
     uint64_t count = read_le<uint32_t>(h, 107);
-    if (count == 0 && minor >= 4 && h.size() >= 255) count = read_le<uint64_t>(h, 247);
+    if (minor >= 4 && h.size() >= 255) {
+        const uint64_t count64 = read_le<uint64_t>(h, 247);
+        if (count64 != 0 || point_format >= 6) count = count64;
+    }
     if (count == 0) throw invalid("the LAS header declares no points");
     for (int i = 0; i < 3; ++i) {
         const double scale = read_le<double>(h, 131 + 8 * i);
@@ -77,19 +82,21 @@ static void probe_xyz(const std::vector<char>& h) {
     std::string line;
     int looked = 0;
     while (std::getline(in, line) && looked < 5) {
+        // '#' starts a comment anywhere on a line, as in the reader (terrain/io/xyz_reader.cpp).
+        if (const size_t hash = line.find('#'); hash != std::string::npos) line.resize(hash);
         for (char& c : line)
             if (c == ',' || c == ';' || c == '\t' || c == '\r') c = ' ';
         std::stringstream words(line);
         std::string w;
-        int numbers = 0, others = 0;
+        int count = 0, leading = 0;  // words, and how many of the first three are numbers
         while (words >> w) {
             char* end = nullptr;
             std::strtod(w.c_str(), &end);
-            (end && *end == '\0' ? numbers : others)++;
+            if (leading == count && leading < 3 && end && *end == '\0') ++leading;
+            ++count;
         }
-        if (numbers == 0 && others == 0) continue;
-        if (line.find_first_not_of(' ') != std::string::npos && (line[line.find_first_not_of(' ')] == '#')) continue;
-        if (numbers >= 3 && others == 0) return;
+        if (count == 0) continue;
+        if (leading == 3) return;  // x y z first; further columns (intensity, class...) are ignored
         ++looked;  // a header line such as "x y z" is allowed before the numbers
     }
     throw invalid("format=xyz but no line of the first five holds three numbers x y z");

@@ -46,10 +46,12 @@ Mesh read_off(const std::string& path) {
     if (!in) throw fail(path, "cannot open");
     std::stringstream text;
     std::string line;
+    long long text_bytes = 0;
     while (std::getline(in, line)) {
         const size_t hash = line.find('#');
         if (hash != std::string::npos) line.resize(hash);
         text << line << '\n';
+        text_bytes += (long long)line.size() + 1;
     }
     std::string magic;
     text >> magic;
@@ -57,6 +59,11 @@ Mesh read_off(const std::string& path) {
     long long nv = -1, nf = -1, ne = 0;
     if (!(text >> nv >> nf >> ne) || nv < 0 || nf < 0) throw fail(path, "bad OFF counts");
     if (nv > (1LL << 31) || nf > (1LL << 31)) throw fail(path, "OFF counts too large");
+    // Every vertex takes at least 6 characters ("0 0 0\n"), every face 8 ("3 0 1 2\n"): counts the
+    // text cannot hold are refused before anything is allocated for them.
+    if (nv * 6 + nf * 8 > text_bytes)
+        throw fail(path, "OFF header declares " + std::to_string(nv) + " vertices and " + std::to_string(nf) +
+                             " faces, more than the file's " + std::to_string(text_bytes) + " bytes can hold");
     Mesh mesh;
     mesh.positions.resize(size_t(nv));
     for (auto& p : mesh.positions) {
@@ -221,6 +228,9 @@ std::vector<std::string> read_ply_comments(const std::string& path) {
 Mesh read_ply(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw fail(path, "cannot open");
+    in.seekg(0, std::ios::end);
+    const long long file_size = (long long)in.tellg();
+    in.seekg(0);
     const PlyHeader h = parse_ply_header(in, path);
     const bool ascii = h.format == "ascii";
     if (!ascii && h.format != "binary_little_endian")
@@ -238,6 +248,13 @@ Mesh read_ply(const std::string& path) {
     for (const PlyElement& e : h.elements) {
         const bool is_vertex = e.name == "vertex", is_face = e.name == "face";
         if (e.count > (1LL << 31)) throw fail(path, "PLY element count too large");
+        if (e.props.empty()) {
+            if (is_vertex && e.count > 0) throw fail(path, "PLY vertex element has no properties");
+            continue;  // nothing stored per element
+        }
+        // Every element with a property takes at least one byte (binary) or two characters (ASCII).
+        if (e.count > file_size) throw fail(path, "PLY element '" + e.name + "' count " + std::to_string(e.count) +
+                                                        " exceeds the file size (" + std::to_string(file_size) + " bytes)");
         if (is_vertex) mesh.positions.reserve(size_t(e.count));
         for (long long i = 0; i < e.count; ++i) {
             Vec3 p;
@@ -246,9 +263,15 @@ Mesh read_ply(const std::string& path) {
                     const double k = read_value(prop.count_type);
                     if (k < 0 || k > 1000) throw fail(path, "bad PLY list length");
                     poly.resize(size_t(k));
-                    for (auto& v : poly) v = (long long)read_value(prop.type);
-                    if (is_face && (prop.name == "vertex_indices" || prop.name == "vertex_index"))
-                        add_polygon(mesh, poly, path);
+                    const bool indices = is_face && (prop.name == "vertex_indices" || prop.name == "vertex_index");
+                    for (auto& v : poly) {
+                        const double d = read_value(prop.type);
+                        if (!indices) continue;  // other lists (texture coordinates...) are skipped
+                        // Converting an out-of-range double to an integer is undefined: range-check first.
+                        if (!(d >= 0 && d < 4294967296.0)) throw fail(path, "face index out of range");
+                        v = (long long)d;
+                    }
+                    if (indices) add_polygon(mesh, poly, path);
                 } else {
                     const double v = read_value(prop.type);
                     if (prop.name == "x") p.x = v;

@@ -181,6 +181,16 @@ void ProgressiveMesh::rebuild_from_cut() {
         if (!visible_[v] && count[v]) throw std::runtime_error("inconsistent cut");
 }
 
+// Grid cell index of a coordinate offset, clamped to [lo, hi] in double before the integer
+// conversion: a corrupt or extreme file can put vertices 1e300 apart, and converting an
+// out-of-range double to an integer is undefined behaviour. NaN goes to lo.
+static int64_t grid_cell(double scaled, int64_t lo, int64_t hi) {
+    const double f = std::floor(scaled);
+    if (!(f > double(lo))) return lo;
+    if (f >= double(hi)) return hi;
+    return int64_t(f);
+}
+
 void ProgressiveMesh::build_grid() {
     const size_t n = orig_.positions.size();
     double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
@@ -200,8 +210,8 @@ void ProgressiveMesh::build_grid() {
     grid_ny_ = uint32_t(std::min(4096.0, std::floor(h * grid_inv_))) + 1;
     cell_off_.assign(size_t(grid_nx_) * grid_ny_ + 1, 0);
     auto cell_of = [&](const Vec3& p) {
-        const uint32_t i = std::min(grid_nx_ - 1, uint32_t(std::max(0.0, (p.x - grid_x0_) * grid_inv_)));
-        const uint32_t j = std::min(grid_ny_ - 1, uint32_t(std::max(0.0, (p.y - grid_y0_) * grid_inv_)));
+        const auto i = uint32_t(grid_cell((p.x - grid_x0_) * grid_inv_, 0, grid_nx_ - 1));
+        const auto j = uint32_t(grid_cell((p.y - grid_y0_) * grid_inv_, 0, grid_ny_ - 1));
         return size_t(j) * grid_nx_ + i;
     };
     for (const Vec3& p : orig_.positions) ++cell_off_[cell_of(p) + 1];
@@ -858,12 +868,13 @@ double ProgressiveMesh::compute_error(uint32_t v) {
 // Visible nodes (distinct) that represent the leaves in the grid cells of `region` grown by a cell.
 void ProgressiveMesh::collect_region(const XYBox& region, std::vector<uint32_t>& out) {
     out.clear();
-    auto ci = [&](double x) {
-        return int64_t(std::floor((x - grid_x0_) * grid_inv_));
-    };
-    const int64_t i0 = std::max<int64_t>(0, ci(region.min_x) - 1), i1 = std::min<int64_t>(grid_nx_ - 1, ci(region.max_x) + 1);
-    const int64_t j0 = std::max<int64_t>(0, int64_t(std::floor((region.min_y - grid_y0_) * grid_inv_)) - 1);
-    const int64_t j1 = std::min<int64_t>(grid_ny_ - 1, int64_t(std::floor((region.max_y - grid_y0_) * grid_inv_)) + 1);
+    // Clamped two cells beyond the grid on either side: a region that far out stays empty after
+    // growing by one cell, as without the clamp.
+    const int64_t nx = grid_nx_, ny = grid_ny_;
+    const int64_t i0 = std::max<int64_t>(0, grid_cell((region.min_x - grid_x0_) * grid_inv_, -2, nx + 1) - 1);
+    const int64_t i1 = std::min<int64_t>(nx - 1, grid_cell((region.max_x - grid_x0_) * grid_inv_, -2, nx + 1) + 1);
+    const int64_t j0 = std::max<int64_t>(0, grid_cell((region.min_y - grid_y0_) * grid_inv_, -2, ny + 1) - 1);
+    const int64_t j1 = std::min<int64_t>(ny - 1, grid_cell((region.max_y - grid_y0_) * grid_inv_, -2, ny + 1) + 1);
     if (i0 > i1 || j0 > j1) return;
     ensure_scratch(nodes_.size() + 1);
     const uint32_t s = next_stamp();
@@ -1177,6 +1188,19 @@ ProgressiveMesh ProgressiveMesh::load(const std::string& path) {
                 if (n.side[0] == kNone || (n.side[0] >= nt) || (n.side[1] != kNone && n.side[1] >= nt))
                     throw std::runtime_error(at + "side triangle out of range");
             }
+        }
+        // Parent and child links must agree both ways; the cut and every undo walk the forest in
+        // both directions, and a one-sided link makes an expansion impossible to take back.
+        for (uint64_t id = nv; id < nn; ++id)
+            for (uint32_t c : pm.nodes_[id].child)
+                if (pm.nodes_[c].parent != id)
+                    throw std::runtime_error("node " + std::to_string(id) + ": child " + std::to_string(c) +
+                                             " names another parent");
+        for (uint64_t id = 0; id < nn; ++id) {
+            const uint32_t p = pm.nodes_[id].parent;
+            if (p != kNone && pm.nodes_[p].child[0] != id && pm.nodes_[p].child[1] != id)
+                throw std::runtime_error("node " + std::to_string(id) + ": parent " + std::to_string(p) +
+                                         " does not list it as a child");
         }
         pm.visible_.resize(nn);
         for (uint64_t id = 0; id < nn; ++id) {

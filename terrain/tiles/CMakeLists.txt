@@ -2,7 +2,3 @@
 add_library(terrain_tiles STATIC tms.cpp quantized_mesh.cpp gzip.cpp layer_json.cpp clip.cpp level_cut.cpp pyramid.cpp terrain_model.cpp)
 target_include_directories(terrain_tiles PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(terrain_tiles PUBLIC terrain_mesh terrain_pm terrain_geo terrain_ingest terrain_triangulate terrain_simplify nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB)
-if(TERRAIN_FUZZ)
-  # Coverage instrumentation for the decoder fuzzer (tests/tiles/fuzz_quantized_mesh.cpp).
-  target_compile_options(terrain_tiles PRIVATE -fsanitize=fuzzer-no-link)
-endif()

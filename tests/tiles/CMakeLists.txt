@@ -5,11 +5,3 @@ terrain_test(test_tiles SOURCES test_tms.cpp test_quantized_mesh.cpp test_real_t
 terrain_test(test_tile_info_cli SOURCES test_tile_info_cli.cpp LIBS terrain_tiles)
 add_dependencies(test_tile_info_cli terrain-lod)
 
-# cmake -DTERRAIN_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++ ...; run: fuzz_quantized_mesh tests/data/qmesh
-if(TERRAIN_FUZZ)
-  add_executable(fuzz_quantized_mesh fuzz_quantized_mesh.cpp)
-  target_include_directories(fuzz_quantized_mesh PRIVATE ${PROJECT_SOURCE_DIR})
-  target_compile_options(fuzz_quantized_mesh PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_options(fuzz_quantized_mesh PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(fuzz_quantized_mesh PRIVATE terrain_tiles)
-endif()
