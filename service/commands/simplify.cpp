@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
 
@@ -23,7 +24,7 @@ static bool ends_with_ply(std::string path) {
 }
 
 static int run_simplify(const std::vector<std::string>& argv) {
-    Args args(argv, {"faces", "method", "out", "kind", "samples", "init", "seed", "moves", "time-limit", "proposal", "field-samples"}, {});
+    Args args(argv, {"faces", "method", "out", "kind", "samples", "init", "seed", "moves", "time-limit", "proposal", "power", "acceptance", "final-ratio", "backward-level"}, {});
     const std::string path = args.positional(0, "MESH file");
     if (args.positional().size() > 1) throw UsageError("simplify takes one mesh");
     const long long faces = args.get_int("faces", -1);
@@ -73,9 +74,23 @@ static int run_simplify(const std::vector<std::string>& argv) {
             if (moves < 1) throw UsageError("--moves must be >= 1");
             ao.max_moves = static_cast<size_t>(moves);
         }
-        const long long fs = args.get_int("field-samples", 0);
-        if (fs < 0) throw UsageError("--field-samples must be >= 0");
-        ao.field_samples = static_cast<size_t>(fs);
+        auto real = [&](const char* name, double def) {
+            const std::string v = args.get(name, "");
+            if (v.empty()) return def;
+            char* end = nullptr;
+            const double x = std::strtod(v.c_str(), &end);
+            if (end == v.c_str() || *end != 0 || !std::isfinite(x)) throw UsageError(std::string("--") + name + " needs a number");
+            return x;
+        };
+        ao.power = real("power", ao.power);
+        if (!(ao.power >= 1)) throw UsageError("--power must be >= 1");
+        ao.initial_acceptance = real("acceptance", ao.initial_acceptance);
+        if (!(ao.initial_acceptance > 0 && ao.initial_acceptance < 1)) throw UsageError("--acceptance must be in (0, 1)");
+        ao.final_ratio = real("final-ratio", ao.final_ratio);
+        if (!(ao.final_ratio > 0 && ao.final_ratio <= 1)) throw UsageError("--final-ratio must be in (0, 1]");
+        const long long level = args.get_int("backward-level", ao.backward_level);
+        if (level < 1 || level > 32) throw UsageError("--backward-level must be in 1..32");
+        ao.backward_level = int(level);
         const std::string proposal = args.get("proposal", "tuned");
         if (proposal != "tuned" && proposal != "uniform") throw UsageError("--proposal must be tuned or uniform");
         ao.proposal = proposal == "tuned" ? AnnealProposal::tuned : AnnealProposal::uniform;
@@ -164,7 +179,8 @@ extern const Command simplify_command = {
     "simplify", "simplify a mesh to N faces on a progressive mesh and measure the error",
     "usage: terrain-lod simplify MESH --faces N --out OUT.ply [--method qem|shortest|sa] [--kind terrain|general]\n"
     "                            [--samples S] [--init qem|shortest|random] [--seed S]\n"
-    "                            [--moves M | --time-limit SEC] [--proposal tuned|uniform]\n\n"
+    "                            [--moves M | --time-limit SEC] [--proposal tuned|uniform] [--power P]\n"
+    "                            [--acceptance A] [--final-ratio R] [--backward-level N]\n\n"
     "Reads MESH (.off, .ply or .obj), simplifies it by half-edge collapses (kept vertices are input\n"
     "vertices) to exactly N faces where reachable (a mesh without border loses faces in pairs: an odd\n"
     "difference stops one face above, with a note), writes binary PLY (input PLY comments such as\n"
@@ -177,10 +193,13 @@ extern const Command simplify_command = {
     "              acceptance_rate, time}); an unknown name lists the available methods\n"
     "  --init      sa start: qem (default), shortest or random collapses\n"
     "  --seed      sa random seed (default 1; the same seed and --moves give the same mesh)\n"
-    "  --moves     sa move budget (default 2000); --time-limit SEC stops on time instead\n"
+    "  --moves     sa move budget (default 200000); --time-limit SEC stops on time instead\n"
     "  --proposal  sa moves: tuned (default; expand where the error is high, collapse where cheap) or\n"
     "              uniform (the paper's)\n"
-    "  --field-samples  sa: original samples of the incremental error field (default 2 x faces)\n"
+    "  --power     sa surrogate: power mean order p of the sample distances (default 12)\n"
+    "  --acceptance  sa: initial acceptance of a median uphill move, sets T0 (default 0.2)\n"
+    "  --final-ratio sa: final temperature / T0, geometric cooling over the budget (default 0.001)\n"
+    "  --backward-level  sa: backward samples per current triangle, barycentric grid level (default 4)\n"
     "  --kind      terrain (2.5D: no xy flip, border kept) or general; default terrain when the\n"
     "              PLY has a frame_origin comment (written by triangulate), else general\n"
     "  --samples   measurer samples per direction (default 10 x the larger face count)",

@@ -9,7 +9,8 @@
 #include <unordered_map>
 
 #include "terrain/error/hausdorff.h"
-#include "terrain/error/local_error.h"
+#include "terrain/simplify/qem.h"
+#include "terrain/simplify/sa_energy.h"
 
 namespace terrain {
 
@@ -54,48 +55,23 @@ struct Move {
     uint32_t from = kNone, to = kNone;
 };
 
-// The annealer's incremental state: per-triangle surrogate terms and their sum.
 class Annealer {
 public:
-    Annealer(ProgressiveMesh& pm, LocalErrorField& field, const AnnealOptions& o)
-        : pm_(pm), field_(field), o_(o), rng_(o.seed) {
-        const Mesh& m = pm.original();
-        nt_ = m.triangles.size();
-        scale_ = bbox_diagonal(m);
-        if (!(scale_ > 0)) scale_ = 1;
-        vt_start_.assign(m.positions.size() + 1, 0);
-        for (const Triangle& t : m.triangles)
-            for (uint32_t v : t) ++vt_start_[v + 1];
-        for (size_t i = 0; i < m.positions.size(); ++i) vt_start_[i + 1] += vt_start_[i];
-        vt_.resize(vt_start_.back());
-        std::vector<uint32_t> fill(vt_start_.begin(), vt_start_.end() - 1);
-        for (uint32_t t = 0; t < nt_; ++t)
-            for (uint32_t v : m.triangles[t]) vt_[fill[v]++] = t;
-        stamp_.assign(nt_, 0);
-        term_.assign(nt_, 0);
-        resum();
-    }
+    Annealer(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& o)
+        : pm_(pm), en_(energy), o_(o), rng_(o.seed), leaf_q_(vertex_quadrics(pm.original())) {}
 
-    double energy() const {
-        if (o_.energy == AnnealEnergy::max) return field_.totals().hausdorff;
-        return scale_ * std::pow(std::max(0.0, sum_) / double(2 * nt_), 1.0 / o_.power);
-    }
-    double field_max() const { return field_.totals().hausdorff; }
+    double energy() const { return o_.energy == AnnealEnergy::max ? en_.max_error() : en_.energy(); }
+    double field_max() const { return en_.max_error(); }
 
-    void resum() {
-        sum_ = 0;
-        for (uint32_t t = 0; t < nt_; ++t) {
-            term_[t] = term_of(t);
-            sum_ += term_[t];
-        }
-    }
-
-    // Applies a random move; false when no legal pair was found (nothing changed).
+    // Applies a random move and updates the energy, recording its undo log; false when no legal
+    // pair was found (nothing changed).
     bool propose(Move& mv, AnnealProposal kind) {
         const size_t f0 = pm_.face_count();
         for (int attempt = 0; attempt < 8; ++attempt) {
             const uint32_t p = pick_expand(kind);
             if (p == kNone || !pm_.expand(p)) continue;
+            en_.begin();
+            en_.after_expand(p);
             const size_t added = pm_.face_count() - f0;
             const uint32_t a = pm_.node(p).child[0], b = pm_.node(p).child[1];
             pick_collapses(kind, added == 1, a, b);
@@ -107,31 +83,39 @@ public:
                     if (!pm_.expand(q)) throw std::logic_error("anneal: cannot undo a collapse: " + pm_.why_not_expand(q));
                     continue;
                 }
+                en_.after_collapse(q);
                 mv = {p, q, from, to};
-                touch({a, b, q});
                 return true;
             }
             close(p);
+            en_.rollback();
         }
         return false;
     }
 
-    void undo(const Move& mv) {
+    // Rejected move: the mesh goes back (same cut) and the energy restores its logged values.
+    void reject(const Move& mv) {
+        undo_mesh(mv);
+        en_.rollback();
+    }
+    void accept() { en_.commit(); }
+
+    // Undo of an accepted move (roll back to the best state); the energy is rebuilt by the caller.
+    void undo_mesh(const Move& mv) {
         const uint32_t q = resolve(mv.q);
         if (!pm_.expand(q)) throw std::logic_error("anneal: cannot undo a collapse: " + pm_.why_not_expand(q));
-        const uint32_t p = close(resolve(mv.p));
-        touch({p, resolve(mv.from), resolve(mv.to)});
+        close(resolve(mv.p));
     }
 
+    std::mt19937_64& rng() { return rng_; }
+
+private:
     // The node that stands for `id` now (see close()).
     uint32_t resolve(uint32_t id) const {
         for (auto it = alias_.find(id); it != alias_.end(); it = alias_.find(id)) id = it->second;
         return id;
     }
 
-    std::mt19937_64& rng() { return rng_; }
-
-private:
     // Undoes the expansion of p: recollapse(p) when the forest still allows it (same id); once a
     // child was collapsed elsewhere in the meantime (and expanded again) it belongs to that node, so
     // the same collapse is made as a new node with the same geometry and cut, and p is aliased to it.
@@ -166,51 +150,37 @@ private:
         return true;
     }
 
-    double term_of(uint32_t t) const {
-        if (o_.energy == AnnealEnergy::max) return 0;
-        const double f = field_.forward_max(t) / scale_, g = field_.backward_max(t) / scale_;
-        return std::pow(f, o_.power) + std::pow(g, o_.power);
+    // Quadric of a forest node (sum over its leaves), memoised: a node's children never change.
+    const Quadric& quadric(uint32_t v) {
+        if (v < leaf_q_.size()) return leaf_q_[v];
+        if (node_q_.size() < pm_.node_count()) {
+            node_q_.resize(pm_.node_count());
+            node_q_ok_.resize(pm_.node_count(), 0);
+        }
+        if (node_q_ok_[v]) return node_q_[v];
+        // iterative post-order: children are older (smaller ids), so compute bottom-up
+        stack_.assign(1, v);
+        while (!stack_.empty()) {
+            const uint32_t x = stack_.back();
+            bool ready = true;
+            for (uint32_t c : pm_.node(x).child)
+                if (c >= leaf_q_.size() && !node_q_ok_[c]) stack_.push_back(c), ready = false;
+            if (!ready) continue;
+            stack_.pop_back();
+            if (node_q_ok_[x]) continue;
+            Quadric q = quadric_of_child(pm_.node(x).child[0]);
+            q += quadric_of_child(pm_.node(x).child[1]);
+            node_q_[x] = q;
+            node_q_ok_[x] = 1;
+        }
+        return node_q_[v];
     }
+    const Quadric& quadric_of_child(uint32_t c) const { return c < leaf_q_.size() ? leaf_q_[c] : node_q_[c]; }
 
-    // The field and the terms of the original triangles with a corner in the trees of `nodes` and
-    // their one-rings (the set LocalErrorField::update_around recomputes).
-    void touch(const std::vector<uint32_t>& nodes) {
-        field_.update_around(nodes);
-        if (o_.energy == AnnealEnergy::max) return;
-        if (++epoch_ == 0) {
-            std::fill(stamp_.begin(), stamp_.end(), 0);
-            epoch_ = 1;
-        }
-        changed_.clear();
-        for (uint32_t v : nodes) {
-            if (v >= pm_.node_count() || !pm_.is_visible(v)) continue;
-            changed_.push_back(v);
-            pm_.neighbours(v, ring_);
-            changed_.insert(changed_.end(), ring_.begin(), ring_.end());
-        }
-        std::sort(changed_.begin(), changed_.end());
-        changed_.erase(std::unique(changed_.begin(), changed_.end()), changed_.end());
-        const uint32_t n_leaves = uint32_t(pm_.original().positions.size());
-        for (uint32_t v : changed_) {
-            stack_.assign(1, v);
-            while (!stack_.empty()) {
-                const uint32_t x = stack_.back();
-                stack_.pop_back();
-                if (x < n_leaves) {
-                    for (uint32_t k = vt_start_[x]; k < vt_start_[x + 1]; ++k) {
-                        const uint32_t t = vt_[k];
-                        if (stamp_[t] == epoch_) continue;
-                        stamp_[t] = epoch_;
-                        const double nv = term_of(t);
-                        sum_ += nv - term_[t];
-                        term_[t] = nv;
-                    }
-                    continue;
-                }
-                for (uint32_t c : pm_.node(x).child)
-                    if (c != kNone) stack_.push_back(c);
-            }
-        }
+    // Normalised quadric cost of from -> to (the QEM baseline's default cost).
+    double collapse_cost(uint32_t from, uint32_t to) {
+        const Quadric& q = quadric(from);
+        return q.evaluate(pm_.position(to)) / std::max(q.weight, 1e-300);
     }
 
     uint32_t random_visible() {
@@ -227,21 +197,41 @@ private:
         return kNone;
     }
 
-    // Local error around v: the largest per-triangle value of its star.
-    double star_error(uint32_t v) const {
-        double e = 0;
-        for (uint32_t t : pm_.star(v)) e = std::max({e, field_.backward_max(t), field_.forward_max(t)});
+    // Local error around v: its tree's forward max and its star's backward maxima.
+    double local_error(uint32_t v) const {
+        double e = en_.tree_max(v);
+        for (uint32_t t : pm_.star(v)) e = std::max(e, en_.triangle_max(t));
         return e;
     }
 
+    double unit() { return std::uniform_real_distribution<double>(0.0, 1.0)(rng_); }
+
     uint32_t pick_expand(AnnealProposal kind) {
         if (kind == AnnealProposal::uniform) return random_collapse_point();
+        if (unit() < o_.local_share) {
+            // Around the worst sample: its tree, or the corners of its triangle, and their rings.
+            const SaEnergy::Worst w = en_.worst();
+            near_.clear();
+            if (w.id != kNone) {
+                if (w.forward) near_.push_back(w.id);
+                else if (pm_.is_alive(w.id))
+                    for (uint32_t c : pm_.current_triangle(w.id)) near_.push_back(c);
+                const size_t n0 = near_.size();
+                for (size_t i = 0; i < n0; ++i) {
+                    pm_.neighbours(near_[i], ring_);
+                    near_.insert(near_.end(), ring_.begin(), ring_.end());
+                }
+                near_.erase(std::remove_if(near_.begin(), near_.end(), [&](uint32_t v) { return pm_.is_leaf(v); }),
+                            near_.end());
+            }
+            if (!near_.empty()) return near_[std::uniform_int_distribution<size_t>(0, near_.size() - 1)(rng_)];
+        }
         uint32_t best = kNone;
         double best_e = -1;
         for (size_t i = 0; i < std::max<size_t>(1, o_.candidates); ++i) {
             const uint32_t v = random_collapse_point();
             if (v == kNone) continue;
-            const double e = star_error(v);
+            const double e = local_error(v);
             if (e > best_e) best_e = e, best = v;
         }
         return best;
@@ -252,7 +242,6 @@ private:
         for (int i = 0; i < 256; ++i) {
             const uint32_t v = random_visible();
             if (v == kNone) return false;
-            if (border && !pm_.is_boundary(v)) continue;
             const auto star = pm_.star(v);
             if (star.empty()) continue;
             const uint32_t t = star[std::uniform_int_distribution<size_t>(0, star.size() - 1)(rng_)];
@@ -267,44 +256,47 @@ private:
         return false;
     }
 
-    // Estimated cost of from -> to: the error already around `from` plus the distance from `from`
-    // to the star of `to` (where the surface near `from` goes).
-    double collapse_score(uint32_t from, uint32_t to) const {
-        const Vec3 p = pm_.position(from);
-        double d = INFINITY;
-        for (uint32_t t : pm_.star(to)) {
-            const auto c = pm_.current_triangle(t);
-            if (c[0] == from || c[1] == from || c[2] == from) continue;
-            d = std::min(d, point_triangle_distance(p, pm_.position(c[0]), pm_.position(c[1]), pm_.position(c[2])));
-        }
-        if (!std::isfinite(d)) d = length(p - pm_.position(to));
-        return star_error(from) + d;
-    }
-
     void pick_collapses(AnnealProposal kind, bool border, uint32_t a, uint32_t b) {
         edges_.clear();
-        const size_t n = kind == AnnealProposal::uniform ? 4 : std::max<size_t>(1, o_.candidates);
         std::pair<uint32_t, uint32_t> e;
-        for (size_t i = 0; i < n; ++i)
-            if (random_edge(border, a, b, e)) edges_.push_back(e);
-        if (kind == AnnealProposal::tuned) {
-            scored_.clear();
-            for (const auto& x : edges_) scored_.push_back({collapse_score(x.first, x.second), x});
-            std::stable_sort(scored_.begin(), scored_.end(),
-                             [](const auto& l, const auto& r) { return l.first < r.first; });
-            for (size_t i = 0; i < scored_.size(); ++i) edges_[i] = scored_[i].second;
+        if (kind == AnnealProposal::uniform) {
+            for (int i = 0; i < 4; ++i)
+                if (random_edge(border, a, b, e)) edges_.push_back(e);
+            return;
         }
+        scored_.clear();
+        if (unit() < o_.local_share) {
+            // Local: every directed edge out of the split's two-ring.
+            near_.assign({a, b});
+            for (uint32_t x : {a, b}) {
+                pm_.neighbours(x, ring_);
+                near_.insert(near_.end(), ring_.begin(), ring_.end());
+            }
+            std::sort(near_.begin(), near_.end());
+            near_.erase(std::unique(near_.begin(), near_.end()), near_.end());
+            for (uint32_t v : near_) {
+                pm_.neighbours(v, ring_);
+                for (uint32_t w : ring_) {
+                    if ((v == a && w == b) || (v == b && w == a)) continue;
+                    if (pm_.is_boundary_edge(v, w) != border) continue;
+                    scored_.push_back({collapse_cost(v, w), {v, w}});
+                }
+            }
+        } else {
+            for (size_t i = 0; i < std::max<size_t>(1, o_.candidates); ++i)
+                if (random_edge(border, a, b, e)) scored_.push_back({collapse_cost(e.first, e.second), e});
+        }
+        std::stable_sort(scored_.begin(), scored_.end(), [](const auto& l, const auto& r) { return l.first < r.first; });
+        for (size_t i = 0; i < scored_.size() && i < 8; ++i) edges_.push_back(scored_[i].second);
     }
 
     ProgressiveMesh& pm_;
-    LocalErrorField& field_;
+    SaEnergy& en_;
     const AnnealOptions& o_;
     std::mt19937_64 rng_;
-    size_t nt_ = 0;
-    double scale_ = 1, sum_ = 0;
-    std::vector<uint32_t> vt_start_, vt_, stamp_, changed_, ring_, stack_;
-    uint32_t epoch_ = 0;
-    std::vector<double> term_;
+    std::vector<Quadric> leaf_q_, node_q_;
+    std::vector<uint8_t> node_q_ok_;
+    std::vector<uint32_t> stack_, near_, ring_;
     std::unordered_map<uint32_t, uint32_t> alias_;
     std::vector<std::pair<uint32_t, uint32_t>> edges_;
     std::vector<std::pair<double, std::pair<uint32_t, uint32_t>>> scored_;
@@ -312,18 +304,7 @@ private:
 
 }  // namespace
 
-double anneal_energy(const ProgressiveMesh& pm, const LocalErrorField& field, const AnnealOptions& o) {
-    if (o.energy == AnnealEnergy::max) return field.totals().hausdorff;
-    double scale = bbox_diagonal(pm.original());
-    if (!(scale > 0)) scale = 1;
-    const size_t nt = field.triangle_count();
-    double s = 0;
-    for (uint32_t t = 0; t < nt; ++t)
-        s += std::pow(field.forward_max(t) / scale, o.power) + std::pow(field.backward_max(t) / scale, o.power);
-    return scale * std::pow(s / double(2 * nt), 1.0 / o.power);
-}
-
-AnnealResult anneal(ProgressiveMesh& pm, LocalErrorField& field, const AnnealOptions& o) {
+AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& o) {
     if (o.max_moves == 0 && o.time_limit <= 0 && o.target_error <= 0)
         throw std::invalid_argument("anneal: give a move budget, a time limit or a target error");
     if (o.energy == AnnealEnergy::power_mean && !(o.power >= 1))
@@ -334,12 +315,12 @@ AnnealResult anneal(ProgressiveMesh& pm, LocalErrorField& field, const AnnealOpt
     const auto t_setup = Clock::now();
     if (o.guard_true_hausdorff) r.initial_hausdorff = hausdorff(pm.original(), pm.current_mesh()).hausdorff;
 
-    Annealer an(pm, field, o);
+    Annealer an(pm, energy, o);
     double e = an.energy();
     r.initial_energy = e;
     r.initial_field_hausdorff = an.field_max();
 
-    // Automatic T0: |dE| of random moves (each undone), so that an average uphill move is accepted
+    // Automatic T0: |dE| of random moves (each undone), so that a median uphill move is accepted
     // with probability initial_acceptance.
     double t0 = o.t0;
     if (o.fixed_temperature >= 0) {
@@ -352,7 +333,7 @@ AnnealResult anneal(ProgressiveMesh& pm, LocalErrorField& field, const AnnealOpt
         for (size_t i = 0; i < o.calibration_moves; ++i) {
             if (!an.propose(mv, AnnealProposal::uniform)) continue;
             const double d = an.energy() - e;
-            an.undo(mv);
+            an.reject(mv);
             if (d > 0) up.push_back(d);
         }
         double typical = 1e-6 * r.diagonal;
@@ -370,12 +351,13 @@ AnnealResult anneal(ProgressiveMesh& pm, LocalErrorField& field, const AnnealOpt
     double best_max = an.field_max(), best_e = e;
     size_t best_len = 0;
     const auto t_start = Clock::now();
-    double next_report = 1.0, temperature = t0;
+    if (o.watch_error > 0 && best_max <= o.watch_error) r.watch_seconds = 0;
+    double next_report = 1.0, temperature = t0, elapsed = 0;
     const size_t L = std::max<size_t>(1, o.moves_per_temperature);
     std::uniform_real_distribution<double> unit(0.0, 1.0);
-    size_t proposals = 0;
-    for (;;) {
-        const double elapsed = seconds_since(t_start);
+    for (size_t iter = 0;; ++iter) {
+        // The clock is read every 64 proposals: at 1e5 moves/s a steady_clock call is not free.
+        if ((iter & 63) == 0) elapsed = seconds_since(t_start);
         if (o.max_moves > 0 && r.moves >= o.max_moves) break;
         if (o.time_limit > 0 && elapsed >= o.time_limit) break;
         if (o.target_error > 0 && an.field_max() <= o.target_error) break;
@@ -391,7 +373,6 @@ AnnealResult anneal(ProgressiveMesh& pm, LocalErrorField& field, const AnnealOpt
             next_report = elapsed + 1.0;
             o.progress({r.moves, r.accepted, temperature, e, an.field_max(), elapsed});
         }
-        ++proposals;
         Move mv;
         if (!an.propose(mv, o.proposal)) {
             ++r.failed_proposals;
@@ -403,26 +384,32 @@ AnnealResult anneal(ProgressiveMesh& pm, LocalErrorField& field, const AnnealOpt
         bool accept = de <= 0;
         if (!accept && temperature > 0) accept = unit(an.rng()) < std::exp(-de / temperature);
         if (!accept) {
-            an.undo(mv);
+            an.reject(mv);
             continue;
         }
+        an.accept();
         ++r.accepted;
         e = e_new;
+        const double m = an.field_max();
+        if (o.watch_error > 0 && r.watch_seconds < 0 && m <= o.watch_error) r.watch_seconds = seconds_since(t_start);
         if (o.keep_best) {
             log.push_back(mv);
-            const double m = an.field_max();
-            if (m < best_max || (m == best_max && e < best_e)) best_max = m, best_e = e, best_len = log.size();
+            if (m < best_max || (m == best_max && e < best_e)) {
+                best_max = m, best_e = e, best_len = log.size();
+                r.best_seconds = seconds_since(t_start);
+            }
         }
     }
     r.final_temperature = temperature;
     r.seconds = seconds_since(t_start);
-    (void)proposals;
     auto roll_back_to = [&](size_t len) {
+        if (log.size() <= len) return;
         while (log.size() > len) {
-            an.undo(log.back());
+            an.undo_mesh(log.back());
             log.pop_back();
             ++r.rolled_back;
         }
+        energy.recompute_all();
     };
     if (o.keep_best) roll_back_to(best_len);
     if (o.guard_true_hausdorff) {
@@ -442,10 +429,11 @@ AnnealResult anneal(ProgressiveMesh& pm, LocalErrorField& field, const AnnealOpt
 }
 
 AnnealResult anneal(ProgressiveMesh& pm, const AnnealOptions& o) {
-    // 2 samples per original face by default: every move recomputes the trees it touches, and at
-    // 1-2 % of the faces those hold most of the mesh (Metro's 10 x is kept for the final measurement).
-    LocalErrorField field(pm, o.field_samples ? o.field_samples : 2 * pm.original().face_count());
-    return anneal(pm, field, o);
+    SaEnergyOptions eo;
+    eo.power = o.power;
+    eo.backward_level = o.backward_level;
+    SaEnergy energy(pm, eo);
+    return anneal(pm, energy, o);
 }
 
 SimplifyResult simplify_random(ProgressiveMesh& pm, size_t target_faces, uint64_t seed) {

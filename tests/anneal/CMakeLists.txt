@@ -1,6 +1,8 @@
 terrain_test(test_anneal SOURCES test_anneal.cpp LIBS terrain_simplify terrain_error)
+terrain_test(test_sa_energy SOURCES test_sa_energy.cpp LIBS terrain_simplify terrain_error)
 terrain_test(test_cli_anneal SOURCES test_cli_anneal.cpp LIBS terrain_error terrain_mesh nlohmann_json::nlohmann_json)
 add_dependencies(test_cli_anneal terrain-lod)
 if(TERRAIN_SANITIZE)
   target_compile_definitions(test_anneal PRIVATE TERRAIN_SANITIZED_BUILD=1)
+  target_compile_definitions(test_sa_energy PRIVATE TERRAIN_SANITIZED_BUILD=1)
 endif()

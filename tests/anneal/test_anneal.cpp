@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "terrain/error/hausdorff.h"
-#include "terrain/error/local_error.h"
+#include "terrain/simplify/sa_energy.h"
 #include "terrain/mesh/mesh_io.h"
 #include "terrain/simplify/anneal.h"
 #include "terrain/simplify/qem.h"
@@ -40,7 +40,6 @@ AnnealOptions raw(size_t moves, uint64_t seed) {
     o.keep_best = false;
     o.guard_true_hausdorff = false;
     o.calibration_moves = 10;
-    o.field_samples = 12000;
     return o;
 }
 
@@ -53,30 +52,25 @@ bool same_mesh(const Mesh& a, const Mesh& b) {
     return true;
 }
 
-TEST(Anneal, IncrementalEnergyEqualsFreshField) {
+TEST(Anneal, IncrementalEnergyEqualsFromScratch) {
     for (AnnealProposal prop : {AnnealProposal::uniform, AnnealProposal::tuned}) {
         ProgressiveMesh pm(cow(), SurfaceKind::general);
         simplify_qem(pm, 116);
         const size_t faces = pm.face_count();
-        LocalErrorField field(pm, 12000);
-        AnnealOptions o = raw(80, 7);  // not scaled: needs both accepted and rejected moves
+        SaEnergy energy(pm);
+        AnnealOptions o = raw(moves(3000), 7);
         o.proposal = prop;
-        o.t0 = 1e-3 * 0.5;  // warm: both accepted and rejected (undone) moves happen
-        const AnnealResult r = anneal(pm, field, o);
+        const AnnealResult r = anneal(pm, energy, o);
         ASSERT_GT(r.accepted, 10u);
-        ASSERT_LT(r.accepted, r.moves);
+        ASSERT_LT(r.accepted, r.moves);  // both accepted and rejected (rolled back) moves happened
         EXPECT_EQ(pm.face_count(), faces);
-        LocalErrorField fresh(pm, 12000);
-        const FieldTotals a = field.totals(), b = fresh.totals();
-        EXPECT_EQ(a.forward.max, b.forward.max);
-        EXPECT_EQ(a.backward.max, b.backward.max);
-        EXPECT_NEAR(a.forward.mean, b.forward.mean, 1e-12 * (1 + b.forward.mean));
-        for (uint32_t t = 0; t < fresh.triangle_count(); ++t) {
-            ASSERT_EQ(field.forward_max(t), fresh.forward_max(t)) << t;
-            ASSERT_EQ(field.backward_max(t), fresh.backward_max(t)) << t;
-        }
-        const double e_fresh = anneal_energy(pm, fresh, o);
-        EXPECT_NEAR(r.final_energy, e_fresh, 1e-9 * e_fresh);
+        const SaEnergy fresh(pm);
+        EXPECT_NEAR(energy.energy(), fresh.energy(), 1e-9 * fresh.energy());
+        EXPECT_NEAR(energy.max_error(), fresh.max_error(), 1e-9 * fresh.max_error());
+        EXPECT_NEAR(r.final_energy, fresh.energy(), 1e-9 * fresh.energy());
+        for (uint32_t t = 0; t < cow().face_count(); ++t) ASSERT_EQ(energy.triangle_max(t), fresh.triangle_max(t)) << t;
+        for (uint32_t l = 0; l < cow().vertex_count(); ++l)
+            ASSERT_NEAR(energy.leaf_distance(l), fresh.leaf_distance(l), 1e-9 * (1 + fresh.leaf_distance(l))) << l;
         EXPECT_EQ(validate_manifold(pm.current_mesh()), "");
     }
 }
@@ -84,19 +78,19 @@ TEST(Anneal, IncrementalEnergyEqualsFreshField) {
 TEST(Anneal, ZeroTemperatureNeverRaisesTheEnergy) {
     ProgressiveMesh pm(cow(), SurfaceKind::general);
     simplify_qem(pm, 58);
-    LocalErrorField field(pm, 12000);
-    AnnealOptions o = raw(moves(15), 0);
+    SaEnergy energy(pm);
+    AnnealOptions o = raw(moves(300), 0);
     o.fixed_temperature = 0;
-    double e = anneal_energy(pm, field, o);
+    double e = energy.energy();
     size_t accepted = 0;
     for (uint64_t seed = 1; seed <= 8; ++seed) {
         o.seed = seed;
-        const AnnealResult r = anneal(pm, field, o);
+        const AnnealResult r = anneal(pm, energy, o);
         accepted += r.accepted;
         EXPECT_NEAR(r.initial_energy, e, 1e-9 * e);
         EXPECT_LE(r.final_energy, r.initial_energy);
-        e = anneal_energy(pm, field, o);  // from scratch: the next chunk starts here
-        EXPECT_LE(e, r.initial_energy * (1 + 1e-12));
+        e = SaEnergy(pm).energy();  // from scratch: the next chunk starts here
+        EXPECT_LE(e, r.initial_energy * (1 + 1e-9));
     }
     EXPECT_GT(accepted, 0u);  // the run did move
     EXPECT_EQ(pm.face_count(), 58u);
@@ -106,7 +100,7 @@ TEST(Anneal, SameSeedSameMeshDifferentSeedDifferentMesh) {
     auto run = [](uint64_t seed) {
         ProgressiveMesh pm(cow(), SurfaceKind::general);
         simplify_qem(pm, 116);
-        AnnealOptions o = raw(moves(50), seed);
+        AnnealOptions o = raw(moves(2000), seed);
         anneal(pm, o);
         EXPECT_EQ(pm.face_count(), 116u);
         return pm.current_mesh();
@@ -122,7 +116,7 @@ TEST(Anneal, RandomInitKeepsSizeAndManifold) {
     EXPECT_EQ(pm.face_count(), 290u) << s.note;
     const double before = hausdorff(cow(), pm.current_mesh()).hausdorff;
     AnnealOptions o;
-    o.max_moves = moves(250);
+    o.max_moves = moves(5000);
     const AnnealResult r = anneal(pm, o);
     EXPECT_EQ(pm.face_count(), 290u);
     const Mesh out = pm.current_mesh();
@@ -132,7 +126,8 @@ TEST(Anneal, RandomInitKeepsSizeAndManifold) {
     const double after = hausdorff(cow(), out).hausdorff;
     EXPECT_NEAR(r.initial_hausdorff, before, 1e-12);
     EXPECT_LE(after, before);
-    EXPECT_LT(r.final_energy, r.initial_energy);
+    EXPECT_LE(r.final_field_hausdorff, r.initial_field_hausdorff);  // the best state by sample max is kept
+    EXPECT_GT(r.accepted, 0u);
 }
 
 TEST(Anneal, NeverWorseThanQemStartOnCow) {
@@ -141,7 +136,7 @@ TEST(Anneal, NeverWorseThanQemStartOnCow) {
         simplify_qem(pm, target);
         const double qem = hausdorff(cow(), pm.current_mesh()).hausdorff;
         AnnealOptions o;
-        o.max_moves = moves(150);
+        o.max_moves = moves(5000);
         const AnnealResult r = anneal(pm, o);
         const Mesh out = pm.current_mesh();
         EXPECT_EQ(out.face_count(), target);
@@ -165,7 +160,7 @@ TEST(Anneal, NeverWorseThanQemStartOnCow) {
 TEST(Anneal, TerrainTinHasNoFlipAndKeepsItsArea) {
     ProgressiveMesh pm(blanca(), SurfaceKind::terrain);
     simplify_qem(pm, 70);
-    AnnealOptions o = raw(moves(150), 3);
+    AnnealOptions o = raw(moves(5000), 3);
     o.proposal = AnnealProposal::uniform;
     anneal(pm, o);
     o.proposal = AnnealProposal::tuned;

@@ -46,7 +46,7 @@ const std::string kCow = TERRAIN_TEST_DATA "/cgal_cow.off";
 
 TEST(CliAnneal, ReportsTrueHausdorffAndReproduces) {
     const std::string a = "/tmp/terrain-cli-anneal-a.ply", b = "/tmp/terrain-cli-anneal-b.ply";
-    const std::string common = "simplify " + kCow + " --faces 116 --method sa --moves 40 --seed 9 --field-samples 12000 --out ";
+    const std::string common = "simplify " + kCow + " --faces 116 --method sa --moves 400 --seed 9 --out ";
     const CliRun ra = run(common + a), rb = run(common + b);
     ASSERT_EQ(ra.code, 0) << ra.out;
     ASSERT_EQ(rb.code, 0) << rb.out;
@@ -54,9 +54,9 @@ TEST(CliAnneal, ReportsTrueHausdorffAndReproduces) {
     const auto j = nlohmann::json::parse(ra.out);
     EXPECT_EQ(j["output"]["faces"], 116);
     const auto& an = j["anneal"];
-    EXPECT_EQ(an["moves"], 40);
+    EXPECT_EQ(an["moves"], 400);
     EXPECT_EQ(an["init"], "qem");
-    EXPECT_LE(an["accepted"].get<int>(), 40);
+    EXPECT_LE(an["accepted"].get<int>(), 400);
     EXPECT_LE(an["final_hausdorff"].get<double>(), an["initial_hausdorff"].get<double>());
     // The reported final error is the measurer's on the written mesh (same sampling, same value).
     const Mesh cow = read_mesh(kCow), out = read_mesh(a);
@@ -76,6 +76,9 @@ TEST(CliAnneal, BadOptionsAreUsageErrors) {
     EXPECT_EQ(run(base + " --proposal smart").code, 2);
     EXPECT_EQ(run(base + " --time-limit -3").code, 2);
     EXPECT_EQ(run(base + " --moves 0").code, 2);
+    EXPECT_EQ(run(base + " --power 0.5").code, 2);
+    EXPECT_EQ(run(base + " --acceptance 1").code, 2);
+    EXPECT_EQ(run(base + " --backward-level 0").code, 2);
 }
 
 }  // namespace

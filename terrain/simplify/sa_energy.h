@@ -1,0 +1,135 @@
+// The annealer's energy: a two-sided sample distance between the current cut of a progressive mesh
+// and its ORIGINAL ("A Simulated Annealing Algorithm for Progressive Mesh Optimization", section
+// IV.B, eq. 8: both meshes are compared with M0, from representative samples), kept up to date by
+// work proportional to the triangles an operation touches, not to the mesh.
+//
+// Forward (original -> current): every original vertex l is measured against the star of its
+// visible ancestor rep(l) (the paper: the leaves of a collapse tree lie in the star of its root),
+// general meshes by 3D point-triangle distance, terrain by the vertical distance to the star
+// triangle that holds l in xy (the least-outside one when none does). Each leaf keeps its value
+// and the triangle that attains it; after an operation only the trees whose star changed are
+// visited, and a leaf whose attaining triangle is unchanged is tested only against the changed
+// triangles (bounding-sphere culled): min over the new star = min(old value, changed ones).
+// Backward (current -> original): each current triangle carries a fixed barycentric grid of
+// samples (level n: the (n+1)(n+2)/2 grid points minus the three corners, which are original
+// vertices); a sample's distance is the smaller of its distance to the original triangle whose
+// image the current triangle is and a greedy descent over the original vertex graph, then over
+// edge-adjacent original triangles (see walk()). No global spatial query per move. Both directions are upper bounds of the true
+// distances, so the search can never profit from an underestimate.
+//
+// Aggregation: one slot per original vertex (the forward values of the tree whose root carries
+// that vertex's position: visible roots carry distinct ones) and one per original triangle (the
+// backward values of its current image), each (max, sum of (d / diagonal)^p), in a fixed-shape
+// segment tree: the global max and sum update in O(log n) and are bit-identical to a from-scratch
+// build of the same values. Every value changed since begin() is logged, so a rejected move is
+// undone by rollback() without recomputing anything.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "terrain/pm/progressive_mesh.h"
+
+namespace terrain {
+
+struct SaEnergyOptions {
+    double power = 12;        // p of the power-mean surrogate
+    int backward_level = 4;   // barycentric grid level of the backward samples (>= 1)
+};
+
+class SaEnergy {
+public:
+    SaEnergy(const ProgressiveMesh& pm, const SaEnergyOptions& options = {});
+
+    // Everything from the mesh as it is now (also the reference for tests).
+    void recompute_all();
+    // Call right after pm.expand(p) / force-free expand succeeded, and right after a collapse or
+    // recollapse that made node q visible.
+    void after_expand(uint32_t p);
+    void after_collapse(uint32_t q);
+
+    // Undo log: begin() starts recording, rollback() restores every value changed since, commit()
+    // drops the record.
+    void begin();
+    void rollback();
+    void commit() { log_.clear(); recording_ = false; }
+
+    // Surrogate: diagonal * (mean over all samples of (d / diagonal)^p)^(1/p).
+    double energy() const;
+    double max_error() const;  // max over both directions (distance units)
+    double forward_max() const;
+    double backward_max() const;
+    // Where the max is: forward -> an original vertex id; backward -> an alive original triangle id.
+    struct Worst {
+        bool forward = true;
+        uint32_t id = kNone;
+        double value = 0;
+    };
+    Worst worst() const;
+    double leaf_distance(uint32_t leaf) const;            // forward value of an original vertex
+    double tree_max(uint32_t visible_node) const;          // max forward value of the node's tree
+    double triangle_max(uint32_t alive_triangle) const;    // max backward value of its samples
+    size_t forward_samples() const { return leaf_d2_.size(); }
+    size_t backward_samples_per_triangle() const { return bary_.size(); }
+    size_t leaves_visited() const { return visited_; }   // statistics: forward leaf visits so far
+
+private:
+    struct TriGeo {
+        Vec3 a, b, c;
+        Vec3 centre;
+        double radius2;
+    };
+    enum class Kind : uint8_t { leaf, slot, img };
+    struct LogEntry {
+        Kind kind;
+        uint32_t index;
+        double v0, v1;
+        std::array<uint32_t, 3> img;
+    };
+
+    double to_term(double d2) const;
+    double leaf_value(Vec3 p, const TriGeo& g, double& inside) const;  // squared distance
+    void fill_geo(uint32_t t, TriGeo& g) const;
+    void update(const uint32_t* full, size_t nfull, const uint32_t* removed, size_t nremoved, uint32_t side_node);
+    void update_nodes(const std::vector<uint32_t>& full, const std::vector<uint32_t>& partial);
+    void set_slot(uint32_t slot, double max2, double sum);
+    void set_leaf(uint32_t l, double d2, uint32_t a);
+    void backward_of(uint32_t t, double& max2, double& sum) const;
+    double walk(Vec3 s, const uint32_t* seeds, int nseeds, uint32_t home) const;  // squared, to the original surface
+    double descend(Vec3 s, uint32_t at, double r) const;
+    void collect_leaves(uint32_t v);
+
+    const ProgressiveMesh& pm_;
+    SaEnergyOptions o_;
+    bool terrain_ = false;
+    uint32_t nv_ = 0, nt_ = 0;
+    double scale2_ = 1, half_p_ = 6;
+    int int_half_p_ = 6;  // half_p_ when it is a small integer, else -1
+    // original graph
+    std::vector<uint32_t> vv_start_, vv_, vt_start_, vt_;
+    std::vector<std::array<uint32_t, 3>> tt_;  // triangle across each edge (kNone on a border)
+    // per leaf
+    std::vector<double> leaf_d2_;
+    std::vector<uint32_t> leaf_arg_;
+    // per original triangle: position leaves of its current image (kNone: dead)
+    std::vector<std::array<uint32_t, 3>> img_;
+    // segment tree over slots [0, nv) forward, [nv, nv + nt) backward
+    size_t seg_n_ = 1;
+    std::vector<double> seg_max_, seg_sum_;
+    std::vector<std::array<double, 3>> bary_;
+    // undo log
+    std::vector<LogEntry> log_;
+    bool recording_ = false;
+    // scratch
+    std::vector<uint32_t> changed_mark_;  // per triangle: epoch when found changed
+    std::vector<uint32_t> node_mark_;
+    uint32_t epoch_ = 0;
+    std::vector<uint32_t> changed_, leaves_, stack_, cand_, nodes_full_, nodes_partial_;
+    std::vector<TriGeo> geo_, cgeo_;
+    std::vector<uint32_t> geo_id_, cgeo_id_;
+    size_t visited_ = 0;
+};
+
+}  // namespace terrain

@@ -1,0 +1,185 @@
+// The annealer's incremental energy (terrain/simplify/sa_energy.h) against a from-scratch build of
+// the same mesh state after random expansions and collapses, with and without rollback; and its
+// values against direct brute-force definitions (forward: min over the whole current mesh is a lower
+// bound and, at the original mesh, every value is 0).
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "terrain/mesh/distance.h"
+#include "terrain/mesh/mesh_io.h"
+#include "terrain/simplify/qem.h"
+#include "terrain/simplify/sa_energy.h"
+#include "tests/error/test_meshes.h"
+
+using namespace terrain;
+
+namespace {
+
+const Mesh& cow() {
+    static const Mesh m = read_mesh(TERRAIN_TEST_DATA "/cgal_cow.off");
+    return m;
+}
+const Mesh& blanca() {
+    static const Mesh m = terrain::testing::ascii_grid_tin(TERRAIN_SAMPLES "/blanca.asc", 60, 60);
+    return m;
+}
+
+size_t steps(size_t n) {
+#ifdef TERRAIN_SANITIZED_BUILD
+    return std::max<size_t>(40, n / 5);
+#else
+    return n;
+#endif
+}
+
+void expect_same(const ProgressiveMesh& pm, const SaEnergy& inc, const SaEnergyOptions& eo, const char* where) {
+    const SaEnergy fresh(pm, eo);
+    const double tol = 1e-9;
+    EXPECT_NEAR(inc.energy(), fresh.energy(), tol * fresh.energy()) << where;
+    EXPECT_NEAR(inc.max_error(), fresh.max_error(), tol * (1 + fresh.max_error())) << where;
+    for (uint32_t l = 0; l < pm.original().positions.size(); ++l)
+        ASSERT_NEAR(inc.leaf_distance(l), fresh.leaf_distance(l), tol * (1 + fresh.leaf_distance(l))) << where << " leaf " << l;
+    for (uint32_t t = 0; t < pm.original().triangles.size(); ++t)
+        ASSERT_EQ(inc.triangle_max(t), fresh.triangle_max(t)) << where << " triangle " << t;
+}
+
+// Random legal expand + collapse pairs; every third pair is rolled back (mesh and energy).
+void random_moves(ProgressiveMesh& pm, SaEnergy& en, size_t n, uint64_t seed, size_t& rolled) {
+    std::mt19937_64 rng(seed);
+    std::vector<uint32_t> ring;
+    size_t done = 0;
+    for (size_t tries = 0; done < n && tries < 50 * n; ++tries) {
+        const auto& vis = pm.visible_nodes();
+        const uint32_t p = vis[std::uniform_int_distribution<size_t>(0, vis.size() - 1)(rng)];
+        if (pm.is_leaf(p)) continue;
+        const size_t f0 = pm.face_count();
+        if (!pm.expand(p)) continue;
+        const bool roll = done % 3 == 2;
+        if (roll) en.begin();
+        en.after_expand(p);
+        uint32_t q = kNone;
+        for (int k = 0; k < 64 && q == kNone; ++k) {
+            const auto& v2 = pm.visible_nodes();
+            const uint32_t from = v2[std::uniform_int_distribution<size_t>(0, v2.size() - 1)(rng)];
+            pm.neighbours(from, ring);
+            if (ring.empty()) continue;
+            const uint32_t to = ring[std::uniform_int_distribution<size_t>(0, ring.size() - 1)(rng)];
+            if (pm.is_boundary_edge(from, to) != (pm.face_count() - f0 == 1)) continue;
+            q = pm.collapse(from, to);
+        }
+        if (q == kNone) {  // no partner: close p again (nothing else moved, so recollapse is legal)
+            ASSERT_TRUE(pm.recollapse(p)) << pm.why_not_recollapse(p);
+            if (roll) en.rollback();
+            else en.after_collapse(p);
+            continue;
+        }
+        ASSERT_EQ(pm.face_count(), f0);
+        en.after_collapse(q);
+        if (roll) {
+            if (!pm.expand(q)) {  // the revived triangles would flip (general meshes): keep the move
+                en.commit();
+            } else {
+                // p's children may belong to q now (the collapse moved one of them): the same
+                // collapse as a new node then, same cut.
+                if (!pm.recollapse(p)) {
+                    ASSERT_NE(pm.collapse(pm.node(p).child[0], pm.node(p).child[1]), kNone);
+                }
+                en.rollback();
+                ++rolled;
+            }
+        }
+        ++done;
+    }
+    EXPECT_EQ(done, n);
+}
+
+void check_incremental(const Mesh& mesh, SurfaceKind kind, size_t faces, uint64_t seed) {
+    ProgressiveMesh pm(mesh, kind);
+    simplify_qem(pm, faces);
+    SaEnergyOptions eo;
+    SaEnergy en(pm, eo);
+    size_t rolled = 0;
+    for (int round = 0; round < 3; ++round) {
+        random_moves(pm, en, steps(60), seed + round, rolled);
+        expect_same(pm, en, eo, "after random moves");
+    }
+    EXPECT_GT(rolled, 10u);
+}
+
+TEST(SaEnergy, IncrementalEqualsFromScratchOnCow) { check_incremental(cow(), SurfaceKind::general, 116, 11); }
+TEST(SaEnergy, IncrementalEqualsFromScratchOnTerrain) { check_incremental(blanca(), SurfaceKind::terrain, 140, 21); }
+
+TEST(SaEnergy, RollbackRestoresExactly) {
+    ProgressiveMesh pm(cow(), SurfaceKind::general);
+    simplify_qem(pm, 200);
+    SaEnergy en(pm);
+    const double e0 = en.energy(), m0 = en.max_error();
+    std::vector<double> d0;
+    for (uint32_t l = 0; l < pm.original().positions.size(); ++l) d0.push_back(en.leaf_distance(l));
+    // expand a few collapse points and roll back the lot
+    en.begin();
+    std::vector<uint32_t> opened;
+    for (uint32_t v : std::vector<uint32_t>(pm.visible_nodes()))
+        if (opened.size() < 5 && !pm.is_leaf(v) && pm.expand(v)) {
+            en.after_expand(v);
+            opened.push_back(v);
+        }
+    ASSERT_EQ(opened.size(), 5u);
+    EXPECT_NE(en.energy(), e0);
+    for (auto it = opened.rbegin(); it != opened.rend(); ++it) ASSERT_TRUE(pm.recollapse(*it));
+    en.rollback();
+    EXPECT_EQ(en.energy(), e0);
+    EXPECT_EQ(en.max_error(), m0);
+    for (uint32_t l = 0; l < pm.original().positions.size(); ++l) ASSERT_EQ(en.leaf_distance(l), d0[l]);
+}
+
+TEST(SaEnergy, ValuesMatchTheirDefinitions) {
+    ProgressiveMesh pm(cow(), SurfaceKind::general);
+    {
+        const SaEnergy full(pm);  // the original mesh: every sample lies on it
+        const double diag = cow().bounds().diagonal();
+        EXPECT_LT(full.max_error(), 1e-12 * diag);
+        EXPECT_LT(full.energy(), 1e-12 * diag);
+    }
+    simplify_qem(pm, 116);
+    const SaEnergy en(pm);
+    const Mesh cur = pm.current_mesh();
+    // Forward: the distance to the star of the leaf's root is at least the distance to the whole
+    // current mesh, and equals the min over that star computed here independently.
+    const Mesh& o = pm.original();
+    std::vector<uint32_t> star;
+    for (uint32_t l = 0; l < o.positions.size(); l += 7) {
+        double all = INFINITY;
+        for (const Triangle& t : cur.triangles)
+            all = std::min(all, point_triangle_distance(o.positions[l], cur.positions[t[0]], cur.positions[t[1]], cur.positions[t[2]]));
+        pm.star(pm.representative(l), star);
+        double local = INFINITY;
+        for (uint32_t t : star) {
+            const auto c = pm.current_triangle(t);
+            local = std::min(local, point_triangle_distance(o.positions[l], pm.position(c[0]), pm.position(c[1]), pm.position(c[2])));
+        }
+        ASSERT_NEAR(en.leaf_distance(l), local, 1e-12 * (1 + local)) << l;
+        ASSERT_GE(en.leaf_distance(l), all - 1e-12) << l;
+    }
+    // Backward: each triangle's value is at least the true distance of its samples to the original
+    // (a brute-force min over every original triangle), here checked at the triangle's centroid-like
+    // grid points through the max: triangle_max >= max over its samples of the brute-force distance.
+    for (uint32_t t = 0; t < o.triangles.size(); ++t) {
+        if (!pm.is_alive(t)) continue;
+        const auto c = pm.current_triangle(t);
+        const Vec3 a = pm.position(c[0]), b = pm.position(c[1]), d = pm.position(c[2]);
+        double worst = 0;
+        for (const auto& w : {std::array<double, 3>{0.5, 0.25, 0.25}, {0.25, 0.5, 0.25}, {0.25, 0.25, 0.5}}) {
+            const Vec3 s = a * w[0] + b * w[1] + d * w[2];
+            double best = INFINITY;
+            for (const Triangle& u : o.triangles)
+                best = std::min(best, point_triangle_distance(s, o.positions[u[0]], o.positions[u[1]], o.positions[u[2]]));
+            worst = std::max(worst, best);
+        }
+        ASSERT_GE(en.triangle_max(t), worst * (1 - 1e-12)) << t;
+    }
+    EXPECT_GT(en.max_error(), 0.0);
+}
+
+}  // namespace
