@@ -66,13 +66,8 @@ public:
             const bool border = left <= 2 ? pm_.is_boundary_edge(e.from, e.to) : false;
             if (left == 1 && !border) continue;  // would overshoot by one
             if (left == 2 && border && interior_finish) continue;
-            if (!pm_.why_not_collapse(e.from, e.to).empty()) {
-                block(e);
-                push_other_direction(e);
-                continue;
-            }
             const size_t faces_before = pm_.face_count();
-            const uint32_t node = pm_.collapse(e.from, e.to);
+            const uint32_t node = pm_.collapse(e.from, e.to);  // checks legality once; kNone = refused
             if (node == kNone) {
                 block(e);
                 push_other_direction(e);
