@@ -88,6 +88,20 @@ struct Api {
         res.set_content(json_text(problem_json(e)), kProblemContentType);
     }
 
+    // Load shedding (RouteConfig::overloaded): 503 at once, before any work, and the connection
+    // closes so the client comes back through the accept queue.
+    bool shed(const Request& req, Response& res) {
+        if (!config.overloaded || !config.overloaded()) return false;
+        t_request.route = "overloaded";
+        apply_cors(req, res);
+        send_problem(res, ApiError(503, "overloaded", "Service unavailable",
+                                   "every worker is busy and the connection queue is full (--threads, --max-queue); "
+                                   "retry after the number of seconds in Retry-After"));
+        res.set_header("Retry-After", "1");
+        res.set_header("Connection", "close");
+        return true;
+    }
+
     void apply_cors(const Request& req, Response& res) {
         if (res.has_header("Access-Control-Expose-Headers")) return;  // already done for this response
         if (any_origin) {
@@ -257,11 +271,13 @@ struct Api {
         svr.set_payload_max_length(config.max_upload_bytes);
         svr.set_pre_routing_handler([self](const Request& req, Response& res) {
             self->start(req, res, "unmatched");
+            if (self->shed(req, res)) return HandlerResponse::Handled;
             return HandlerResponse::Unhandled;
         });
         svr.set_expect_100_continue_handler([self](const Request& req, Response& res) -> int {
             // Refuse before the client sends a large body it would send for nothing.
             self->start(req, res, "upload");
+            if (self->shed(req, res)) return 503;  // before the client sends the body
             try {
                 if (req.method == "POST" || req.method == "DELETE") self->require_write(req);
                 if (content_length(req) > self->config.max_upload_bytes) throw self->too_large(self->config.max_upload_bytes);

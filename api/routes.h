@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <cstdio>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,10 @@ struct RouteConfig {
     int tile_max_age = 86400;               // Cache-Control max-age of a tile URL that names the current version
     std::string viewer_dir;                 // browser viewer served at /viewer/ and /cesium/ (api/static_files.h); "" = none
     FILE* log = stderr;                     // one JSON line per request; nullptr = no request log
+    // Set by the HTTP server: true while the current request came on a connection its worker pool
+    // had no room for (--max-queue). Such requests get 503 overloaded with Retry-After and the
+    // connection is closed; empty = never.
+    std::function<bool()> overloaded;
 };
 
 // Registers every route and the error/log/expect handlers on `server`. `backend` and `metrics`

@@ -1,5 +1,6 @@
 #include "api/upload_probe.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -130,6 +131,57 @@ void probe_upload(const std::string& path, const std::string& format) {
     else if (format == "pcd") probe_pcd(head);
     else if (format == "raster" && size >= 4 && std::memcmp(head.data(), "LASF", 4) == 0)
         throw invalid("format=raster but the body is a LAS point cloud: use format=las");
+}
+
+// The unsigned integer after `key` (and blanks) in a text header, or 0.
+static uint64_t header_number(const std::string& text, const std::string& key) {
+    const size_t at = text.find(key);
+    if (at == std::string::npos) return 0;
+    size_t i = at + key.size();
+    while (i < text.size() && (text[i] == ' ' || text[i] == '\t')) ++i;
+    uint64_t n = 0;
+    for (; i < text.size() && text[i] >= '0' && text[i] <= '9'; ++i) {
+        if (n > (UINT64_MAX - 9) / 10) return UINT64_MAX;
+        n = n * 10 + uint64_t(text[i] - '0');
+    }
+    return n;
+}
+
+uint64_t probe_point_count(const std::string& path, const std::string& format) {
+    std::ifstream f(path, std::ios::binary);
+    if (!f) throw std::runtime_error("cannot reopen the upload " + path);
+    std::vector<char> head(64 * 1024);
+    f.read(head.data(), static_cast<std::streamsize>(head.size()));
+    head.resize(static_cast<size_t>(f.gcount()));
+    if (format == "las") {
+        if (head.size() < 227) return 0;
+        const unsigned minor = static_cast<unsigned char>(head[25]);
+        const uint8_t point_format = static_cast<uint8_t>(head[104]);
+        uint64_t count = read_le<uint32_t>(head, 107);
+        if (minor >= 4 && head.size() >= 255) {
+            const uint64_t count64 = read_le<uint64_t>(head, 247);
+            if (count64 != 0 || point_format >= 6) count = count64;
+        }
+        return count;
+    }
+    const std::string text(head.begin(), head.end());
+    if (format == "ply") return header_number(text.substr(0, text.find("end_header")), "element vertex");
+    if (format == "pcd") return header_number(text.substr(0, text.find("DATA")), "\nPOINTS");
+    if (format == "xyz") {
+        // One point per line at most: count the newlines (a last line without one counts too).
+        f.clear();
+        f.seekg(0);
+        std::vector<char> buf(1 << 20);
+        uint64_t lines = 0;
+        char last = '\n';
+        while (f.read(buf.data(), static_cast<std::streamsize>(buf.size())) || f.gcount() > 0) {
+            const size_t n = static_cast<size_t>(f.gcount());
+            lines += static_cast<uint64_t>(std::count(buf.data(), buf.data() + n, '\n'));
+            last = buf[n - 1];
+        }
+        return lines + (last != '\n');
+    }
+    return 0;
 }
 
 }  // namespace terrain::api

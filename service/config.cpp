@@ -19,9 +19,15 @@ const char* const kServeUsage =
     "  --port P             TERRAIN_LOD_PORT          TCP port, default 8080; 0 = any free port\n"
     "  --bind ADDR          TERRAIN_LOD_BIND          address to listen on, default 127.0.0.1\n"
     "  --threads N          TERRAIN_LOD_THREADS       HTTP worker threads, default 16 (one per open connection)\n"
-    "  --max-queue N        TERRAIN_LOD_MAX_QUEUE     connections waiting for a worker, default 256\n"
+    "  --max-queue N        TERRAIN_LOD_MAX_QUEUE     connections waiting for a worker, default 256; beyond,\n"
+    "                                                 requests get 503 with Retry-After: 1\n"
     "  --max-upload SIZE    TERRAIN_LOD_MAX_UPLOAD    largest upload, default 512M (K, M, G suffixes); 413 above\n"
     "  --max-jobs N         TERRAIN_LOD_MAX_JOBS      builds running at once, default 1\n"
+    "  --max-points N       TERRAIN_LOD_MAX_POINTS    points per terrain, default 10000000; 0 = no limit.\n"
+    "                                                 An upload whose header declares more gets 413\n"
+    "  --max-job-memory SIZE TERRAIN_LOD_MAX_JOB_MEMORY memory a build may need, default 8G; 0 = no limit.\n"
+    "                                                 Estimated from the points (64M + 1K per point) before\n"
+    "                                                 the build starts: 413 at upload, else the job fails\n"
     "  --token T            TERRAIN_LOD_TOKEN         bearer token required for POST/DELETE (reads stay public)\n"
     "  --cors ORIGINS       TERRAIN_LOD_CORS_ORIGINS  comma-separated allowed origins, default *\n"
     "  --read-timeout S     TERRAIN_LOD_READ_TIMEOUT  seconds, default 30\n"
@@ -71,7 +77,8 @@ ServeConfig parse_serve_config(const std::vector<std::string>& argv, const Geten
         {"max-jobs", "TERRAIN_LOD_MAX_JOBS"}, {"token", "TERRAIN_LOD_TOKEN"},
         {"cors", "TERRAIN_LOD_CORS_ORIGINS"}, {"read-timeout", "TERRAIN_LOD_READ_TIMEOUT"},
         {"write-timeout", "TERRAIN_LOD_WRITE_TIMEOUT"}, {"idle-timeout", "TERRAIN_LOD_IDLE_TIMEOUT"},
-        {"tile-cache", "TERRAIN_LOD_TILE_CACHE"}, {"viewer", "TERRAIN_LOD_VIEWER"},
+        {"tile-cache", "TERRAIN_LOD_TILE_CACHE"}, {"max-points", "TERRAIN_LOD_MAX_POINTS"},
+        {"max-job-memory", "TERRAIN_LOD_MAX_JOB_MEMORY"}, {"viewer", "TERRAIN_LOD_VIEWER"},
     };
     std::set<std::string> value_options;
     for (auto& n : names) value_options.insert(n[0]);
@@ -131,6 +138,17 @@ ServeConfig parse_serve_config(const std::vector<std::string>& argv, const Geten
     size("max-upload", c.max_upload);
     if (c.max_upload == 0) throw UsageError("--max-upload must be positive");
     size("tile-cache", c.tile_cache);
+    size("max-job-memory", c.max_job_memory);
+    {
+        std::string source;
+        if (auto v = value("max-points", source)) {
+            uint64_t n = 0;
+            auto [ptr, ec] = std::from_chars(v->data(), v->data() + v->size(), n);
+            if (v->empty() || ec != std::errc() || ptr != v->data() + v->size())
+                throw UsageError(source + " must be a whole number of points (0 = no limit), got '" + *v + "'");
+            c.max_points = n;
+        }
+    }
     if (auto v = value("token", source)) c.token = *v;
     if (auto v = value("cors", source)) {
         c.cors_origins.clear();

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -17,6 +18,8 @@ struct ServeConfig {
     int max_queue = 256;                    // --max-queue: accepted connections waiting for a worker; beyond, accept waits
     size_t max_upload = 512ull << 20;       // --max-upload: bytes; larger bodies get 413 (K/M/G suffixes)
     int max_jobs = 1;                       // --max-jobs: builds running at once
+    uint64_t max_points = 10'000'000;       // --max-points: points per terrain (0 = no limit); 413 above
+    size_t max_job_memory = 8ull << 30;     // --max-job-memory: estimated bytes per build (0 = no limit)
     std::string token;                      // --token, TERRAIN_LOD_TOKEN: bearer token required for writes
     std::vector<std::string> cors_origins{"*"};  // --cors: comma-separated origins, "*" = any
     int read_timeout = 30;                  // --read-timeout: seconds without bytes from the client

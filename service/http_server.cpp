@@ -13,16 +13,28 @@
 namespace terrain::service {
 
 namespace {
+// True on the shedding thread: its connections get 503 overloaded (api/routes.h RouteConfig::overloaded).
+thread_local bool t_overloaded = false;
+
 // cpp-httplib's ThreadPool queues accepted connections without bound. This one holds at most
-// `max_queue`: beyond that, the accept loop waits (connections wait in the kernel backlog), so
-// a flood of connections cannot grow memory without bound.
+// `max_queue` connections waiting for a worker. Beyond that, a connection goes to one shedding
+// thread that answers its request with 503 and Retry-After and closes it (cheap: no handler
+// runs), so a client learns at once that the server is overloaded instead of waiting in the
+// queue. When even the shedding queue (also max_queue) is full, the accept loop waits and
+// connections wait in the kernel backlog: memory stays bounded whatever arrives.
 class BoundedPool : public httplib::TaskQueue {
 public:
     BoundedPool(size_t threads, size_t max_queue) : max_queue_(max_queue) {
-        for (size_t i = 0; i < threads; ++i) threads_.emplace_back([this] { work(); });
+        for (size_t i = 0; i < threads; ++i) threads_.emplace_back([this] { work(jobs_, not_empty_, false); });
+        threads_.emplace_back([this] { work(shed_, shed_ready_, true); });
     }
     void enqueue(std::function<void()> fn) override {
         std::unique_lock<std::mutex> lock(mutex_);
+        if (jobs_.size() >= max_queue_ && shed_.size() < max_queue_) {
+            shed_.push_back(std::move(fn));
+            shed_ready_.notify_one();
+            return;
+        }
         not_full_.wait(lock, [&] { return jobs_.size() < max_queue_ || stop_; });
         jobs_.push_back(std::move(fn));
         not_empty_.notify_one();
@@ -33,29 +45,31 @@ public:
             stop_ = true;
         }
         not_empty_.notify_all();
+        shed_ready_.notify_all();
         not_full_.notify_all();
         for (auto& t : threads_) t.join();
     }
 
 private:
-    void work() {
+    void work(std::deque<std::function<void()>>& queue, std::condition_variable& ready, bool shedding) {
+        t_overloaded = shedding;
         for (;;) {
             std::function<void()> fn;
             {
                 std::unique_lock<std::mutex> lock(mutex_);
-                not_empty_.wait(lock, [&] { return stop_ || !jobs_.empty(); });
-                if (jobs_.empty()) return;  // stopping and drained
-                fn = std::move(jobs_.front());
-                jobs_.pop_front();
-                not_full_.notify_one();
+                ready.wait(lock, [&] { return stop_ || !queue.empty(); });
+                if (queue.empty()) return;  // stopping and drained
+                fn = std::move(queue.front());
+                queue.pop_front();
+                if (!shedding) not_full_.notify_one();
             }
             fn();
         }
     }
     size_t max_queue_;
     std::mutex mutex_;
-    std::condition_variable not_empty_, not_full_;
-    std::deque<std::function<void()>> jobs_;
+    std::condition_variable not_empty_, not_full_, shed_ready_;
+    std::deque<std::function<void()>> jobs_, shed_;
     std::vector<std::thread> threads_;
     bool stop_ = false;
 };
@@ -75,7 +89,9 @@ int HttpServer::start() {
     s.set_keep_alive_max_count(1000);
     const size_t threads = static_cast<size_t>(options_.threads), queue = static_cast<size_t>(options_.max_queue);
     s.new_task_queue = [threads, queue] { return new BoundedPool(threads, queue); };
-    api::install_routes(s, backend_, metrics_, options_.routes);
+    api::RouteConfig routes = options_.routes;
+    routes.overloaded = [] { return t_overloaded; };
+    api::install_routes(s, backend_, metrics_, routes);
     int port = options_.port;
     if (port == 0) {
         port = s.bind_to_any_port(options_.bind);

@@ -44,4 +44,16 @@ void validate_crs_with_proj(const std::string& crs) {
     if (!problem.empty()) throw api::ApiError(400, "unknown-crs", "Unknown CRS", "crs '" + crs + "': " + problem, "crs");
 }
 
+std::string build_limit_error(uint64_t points, uint64_t max_points, uint64_t max_job_memory) {
+    auto mib = [](uint64_t bytes) { return std::to_string((bytes + (1ull << 20) - 1) >> 20) + " MiB"; };
+    if (max_points && points > max_points)
+        return std::to_string(points) + " points is more than this server's limit of " + std::to_string(max_points) +
+               " points per terrain (--max-points)";
+    if (max_job_memory && estimate_build_bytes(points) > max_job_memory)
+        return "a build of " + std::to_string(points) + " points needs about " + mib(estimate_build_bytes(points)) +
+               " (64 MiB + 1 KiB per point), more than this server's limit of " + mib(max_job_memory) +
+               " per job (--max-job-memory)";
+    return "";
+}
+
 }  // namespace terrain::service

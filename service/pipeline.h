@@ -46,7 +46,21 @@ struct BuildContext {
     std::string out_dir;
     std::function<void(const std::string& stage, double progress)> report;
     const std::atomic<bool>& cancelled;
+    // Resource bounds (0 = none): the build checks its point count as soon as it is known (after
+    // ingest, before triangulation) with build_limit_error and fails the job with that message.
+    uint64_t max_points = 0;
+    uint64_t max_job_memory = 0;
 };
+
+// Peak resident memory of a build from its input point count: measured peak RSS of
+// `terrain-lod tile` was 96 MB for 21,932 points (Haystack_Rock.las), 168 MB for 90,000 (blanca.asc)
+// and 1.42 GB for 1,442,401 (N57E011.hgt), i.e. about 0.95 KiB per point over a ~70 MB base;
+// the estimate rounds both up (docs/hardening.md).
+constexpr uint64_t kBuildBaseBytes = 64ull << 20;
+constexpr uint64_t kBuildBytesPerPoint = 1024;
+inline uint64_t estimate_build_bytes(uint64_t points) { return kBuildBaseBytes + points * kBuildBytesPerPoint; }
+// "" when `points` fits both bounds (0 = no bound), else the reason naming the limit and its flag.
+std::string build_limit_error(uint64_t points, uint64_t max_points, uint64_t max_job_memory);
 
 using BuildFn = std::function<BuildSummary(BuildContext&)>;
 

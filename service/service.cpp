@@ -14,6 +14,7 @@
 
 #include "api/problem.h"
 #include "api/routes.h"
+#include "api/upload_probe.h"
 #include "api/validate.h"
 
 namespace fs = std::filesystem;
@@ -150,6 +151,7 @@ public:
             throw ApiError(400, "empty-body", "Empty body", "the request body is empty: send the file with curl --data-binary @FILE",
                            "body");
         if (probe_) probe_(path_, options_.format);
+        service_.check_upload_points(path_, options_.format);
         json r = service_.accept_upload(path_, options_, bytes_);
         accepted_ = true;
         return r;
@@ -255,6 +257,16 @@ std::unique_ptr<api::Upload> Service::begin_upload(const api::BuildOptions& opti
     return std::make_unique<FileUpload>(*this, options, storage_.tmp_path("upload"), pipeline_.ops.probe_upload);
 }
 
+void Service::check_upload_points(const std::string& path, const std::string& format) const {
+    if (!options_.max_points && !options_.max_job_memory) return;
+    const uint64_t points = api::probe_point_count(path, format);  // 0 = unknown: the build checks
+    const std::string why = build_limit_error(points, options_.max_points, options_.max_job_memory);
+    if (why.empty()) return;
+    const bool count = options_.max_points && points > options_.max_points;
+    throw ApiError(413, count ? "too-many-points" : "job-memory-limit", count ? "Too many points" : "Build too large",
+                   "the upload declares " + why, "body");
+}
+
 json Service::accept_upload(const std::string& tmp_path, const api::BuildOptions& options, uint64_t bytes) {
     const std::string tid = new_id();
     JobRecord job;
@@ -305,7 +317,8 @@ void Service::run_build(const JobRecord& job, const JobQueue::Report& report, co
             throw std::runtime_error("the build pipeline is not wired into this terrain-lod binary (service/pipeline.cpp); "
                                      "the upload is stored");
         out = storage_.make_tmp_dir("build-" + job.id);
-        BuildContext ctx{storage_.upload_path(tid), options_from(rec), out, report, cancelled};
+        BuildContext ctx{storage_.upload_path(tid), options_from(rec), out, report, cancelled,
+                         options_.max_points, options_.max_job_memory};
         const BuildSummary s = pipeline_.build(ctx);
         if (cancelled) throw JobCancelled();
         if (!fs::is_regular_file(out + "/layer.json")) throw std::runtime_error("the build wrote no layer.json");

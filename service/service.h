@@ -25,6 +25,8 @@ struct ServiceOptions {
     size_t max_pending_jobs = 64;         // queued builds; more uploads get 503
     int max_attempts = 3;                 // runs interrupted by restarts before a build is failed
     size_t tile_cache_bytes = 64ull << 20;
+    uint64_t max_points = 0;              // points per terrain (0 = no limit): 413 at upload, else the job fails
+    uint64_t max_job_memory = 0;          // bytes a build may need, estimated from its points (0 = no limit)
 };
 
 class TileCache;
@@ -59,6 +61,8 @@ public:
 
     // Used by the upload object: moves a checked upload into place and queues its build.
     nlohmann::json accept_upload(const std::string& tmp_path, const api::BuildOptions& options, uint64_t bytes);
+    // 413 (too-many-points / job-memory-limit) when the upload's declared point count is over a bound.
+    void check_upload_points(const std::string& path, const std::string& format) const;
 
 private:
     struct Terrain;  // in-memory copy of one terrain.json plus what serving needs

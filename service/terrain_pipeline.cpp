@@ -128,6 +128,9 @@ BuildSummary build_terrain(BuildContext& ctx) {
     io.crs = ctx.options.crs;
     const IngestResult data = ingest(ctx.input_path, io);
     check_cancel();
+    // Before triangulation, the step whose memory grows with the points (service/pipeline.h).
+    if (const std::string why = build_limit_error(data.counts.read, ctx.max_points, ctx.max_job_memory); !why.empty())
+        throw std::runtime_error(ctx.input_path + ": " + why);
     ctx.report("triangulate", 0.2);
     TerrainModel model = build_terrain_model(data);
     check_cancel();

@@ -29,6 +29,8 @@ static int run_serve(const std::vector<std::string>& argv) {
     service::ServiceOptions so;
     so.max_jobs = c.max_jobs;
     so.tile_cache_bytes = c.tile_cache;
+    so.max_points = c.max_points;
+    so.max_job_memory = c.max_job_memory;
     service::Service svc(c.data_dir, service::default_pipeline(), so);
     const auto& rec = svc.recovery();
     std::fprintf(stderr, "%s\n",
