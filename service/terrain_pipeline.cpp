@@ -6,12 +6,15 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <sstream>
 
 #include "service/jobs.h"
 #include "terrain/geo/local_frame.h"
 #include "terrain/mesh/mesh_io.h"
+#include "terrain/pm/region_mesh.h"
 #include "terrain/tiles/layer_json.h"
+#include "terrain/tiles/level_cut.h"
 #include "terrain/tiles/pyramid.h"
 #include "terrain/tiles/terrain_model.h"
 
@@ -99,21 +102,68 @@ std::shared_ptr<const Model> load_model(const std::string& base_dir) {
     return model;
 }
 
-// Original vertices whose lon/lat lies in the box (grown by `margin` degrees).
-std::vector<uint32_t> posts_in(const Model& m, const api::Bbox& b, double margin) {
-    std::vector<uint32_t> out;
-    const std::vector<Vec3>& pos = m.pm.original().positions;
-    const Vec3 lo = m.plane.forward({b.w - margin, b.s - margin, 0}), hi = m.plane.forward({b.e + margin, b.n + margin, 0});
-    for (uint32_t i = 0; i < pos.size(); ++i)
-        if (pos[i].x >= lo.x && pos[i].x <= hi.x && pos[i].y >= lo.y && pos[i].y <= hi.y) out.push_back(i);
-    return out;
+// A box in the model's plane (linear in lon and lat, so the box stays a box).
+XYBox plane_box(const Model& m, const api::Bbox& b) {
+    const Vec3 lo = m.plane.forward({b.w, b.s, 0}), hi = m.plane.forward({b.e, b.n, 0});
+    return {std::min(lo.x, hi.x), std::min(lo.y, hi.y), std::max(lo.x, hi.x), std::max(lo.y, hi.y)};
 }
 
-// Expands `pm` inside each box until every post there is within the box's max_error.
-double apply_refinement(ProgressiveMesh& pm, const Model& m, const api::Bbox& box, double max_error) {
-    PostLocator locator(pm);
-    const CutStats stats = cut_to_vertical_error(pm, locator, posts_in(m, box, 0), max_error);
-    return stats.max_error;
+// Per built terrain, in memory: the progressive mesh at the cut its served tiles show (the
+// build's max-zoom cut plus the refinements applied so far, in order), with its post locator.
+// Refinements and bbox queries work on it in place under its lock, so each costs what its box
+// costs: the mesh is copied once, when the terrain is first refined or queried.
+struct LiveTerrain {
+    explicit LiveTerrain(std::shared_ptr<const Model> m) : model(std::move(m)), pm(model->pm) { locator.emplace(pm); }
+    std::mutex mu;
+    std::shared_ptr<const Model> model;
+    ProgressiveMesh pm;
+    std::optional<PostLocator> locator;  // refers to pm: LiveTerrain never moves (held by shared_ptr)
+    std::vector<Refinement> applied;
+    std::vector<ProgressiveMesh::Change> journal;
+};
+
+std::shared_ptr<LiveTerrain> live_terrain(const std::string& base_dir) {
+    static std::mutex mu;
+    static std::map<std::string, std::shared_ptr<LiveTerrain>> cache;
+    {
+        std::lock_guard<std::mutex> lock(mu);
+        if (auto it = cache.find(base_dir); it != cache.end()) return it->second;
+    }
+    auto live = std::make_shared<LiveTerrain>(load_model(base_dir));
+    std::lock_guard<std::mutex> lock(mu);
+    if (auto it = cache.find(base_dir); it != cache.end()) return it->second;  // built meanwhile
+    if (cache.size() >= 4) cache.erase(cache.begin());
+    cache[base_dir] = live;
+    return live;
+}
+
+// Expands the live mesh inside the box until every post there is within max_error (0: every post
+// a vertex). Returns the measured maximum vertical error over the box's posts.
+double refine_box(LiveTerrain& live, const api::Bbox& box, double max_error) {
+    std::vector<uint32_t> posts;
+    live.pm.leaves_in(plane_box(*live.model, box), posts);
+    return cut_to_vertical_error(live.pm, *live.locator, posts, max_error).max_error;
+}
+
+bool same(const Refinement& a, const Refinement& b) {
+    return a.id == b.id && a.max_error == b.max_error && a.bbox.w == b.bbox.w && a.bbox.s == b.bbox.s &&
+           a.bbox.e == b.bbox.e && a.bbox.n == b.bbox.n;
+}
+
+// Brings live.pm to exactly `wanted` applied in order: extends the applied list when it is a
+// prefix of `wanted`, else (a refinement was removed or replaced) starts again from the build.
+void bring_to(LiveTerrain& live, const std::vector<Refinement>& wanted) {
+    bool prefix = live.applied.size() <= wanted.size();
+    for (size_t i = 0; prefix && i < live.applied.size(); ++i) prefix = same(live.applied[i], wanted[i]);
+    if (!prefix) {
+        live.pm = live.model->pm;
+        live.locator.emplace(live.pm);
+        live.applied.clear();
+    }
+    for (size_t i = live.applied.size(); i < wanted.size(); ++i) {
+        refine_box(live, wanted[i].bbox, wanted[i].max_error);
+        live.applied.push_back(wanted[i]);
+    }
 }
 
 }  // namespace
@@ -182,37 +232,51 @@ BuildSummary build_terrain(BuildContext& ctx) {
 }
 
 api::MeshResponse mesh_of_box(const TerrainView& terrain, const api::MeshQuery& q) {
-    const std::shared_ptr<const Model> model = load_model(terrain.base_dir);
-    ProgressiveMesh pm = model->pm;  // this request's own copy
-    const double measured = apply_refinement(pm, *model, q.bbox, q.max_error);
-
-    // The triangles with a corner inside the box, their vertices in first-use order.
-    const Mesh mesh = pm.current_mesh();
-    const std::vector<Vec3> geo = model->plane.reverse(mesh.positions);
-    std::vector<uint32_t> index(mesh.positions.size(), UINT32_MAX);
+    const std::shared_ptr<LiveTerrain> live = live_terrain(terrain.base_dir);
+    const Model& model = *live->model;
+    // The triangles with a corner inside the box, their vertices in first-use order, read from the
+    // served cut refined to the query; the refinement is then undone, so a query changes nothing.
     Mesh out_geo;
-    auto inside = [&](const Vec3& g) { return g.x >= q.bbox.w && g.x <= q.bbox.e && g.y >= q.bbox.s && g.y <= q.bbox.n; };
-    for (const Triangle& t : mesh.triangles) {
-        if (!inside(geo[t[0]]) && !inside(geo[t[1]]) && !inside(geo[t[2]])) continue;
-        Triangle o;
-        for (int i = 0; i < 3; ++i) {
-            if (index[t[i]] == UINT32_MAX) {
-                index[t[i]] = uint32_t(out_geo.positions.size());
-                out_geo.positions.push_back(geo[t[i]]);
-            }
-            o[i] = index[t[i]];
+    double measured = 0;
+    {
+        std::lock_guard<std::mutex> lock(live->mu);
+        live->journal.clear();
+        live->pm.set_journal(&live->journal);
+        try {
+            measured = refine_box(*live, q.bbox, q.max_error);
+        } catch (...) {
+            live->pm.set_journal(nullptr);
+            live->pm.undo(live->journal, 0);
+            throw;
         }
-        out_geo.triangles.push_back(o);
+        live->pm.set_journal(nullptr);
+        const Mesh mesh = region_mesh(live->pm, plane_box(model, q.bbox));
+        const std::vector<Vec3> geo = model.plane.reverse(mesh.positions);
+        std::vector<uint32_t> index(mesh.positions.size(), UINT32_MAX);
+        auto inside = [&](const Vec3& g) { return g.x >= q.bbox.w && g.x <= q.bbox.e && g.y >= q.bbox.s && g.y <= q.bbox.n; };
+        for (const Triangle& t : mesh.triangles) {
+            if (!inside(geo[t[0]]) && !inside(geo[t[1]]) && !inside(geo[t[2]])) continue;
+            Triangle o;
+            for (int i = 0; i < 3; ++i) {
+                if (index[t[i]] == UINT32_MAX) {
+                    index[t[i]] = uint32_t(out_geo.positions.size());
+                    out_geo.positions.push_back(geo[t[i]]);
+                }
+                o[i] = index[t[i]];
+            }
+            out_geo.triangles.push_back(o);
+        }
+        live->pm.undo(live->journal, 0);
     }
     api::MeshResponse r;
     if (q.format == "ply") {
         Mesh enu = out_geo;
-        enu.positions = model->frame.forward(out_geo.positions);
+        enu.positions = model.frame.forward(out_geo.positions);
         const fs::path tmp = fs::temp_directory_path() / ("terrain-lod-mesh-" + std::to_string(std::hash<std::string>{}(terrain.id)) +
                                                            "-" + std::to_string(std::chrono::steady_clock::now().time_since_epoch().count()) + ".ply");
         write_ply(tmp.string(), enu,
-                  {"frame_origin " + std::to_string(model->frame.lat0()) + " " + std::to_string(model->frame.lon0()) + " " +
-                       std::to_string(model->frame.h0()),
+                  {"frame_origin " + std::to_string(model.frame.lat0()) + " " + std::to_string(model.frame.lon0()) + " " +
+                       std::to_string(model.frame.h0()),
                    "crs ENU (east, north, up metres) of WGS 84"});
         std::ifstream in(tmp, std::ios::binary);
         std::stringstream ss;
@@ -233,41 +297,34 @@ api::MeshResponse mesh_of_box(const TerrainView& terrain, const api::MeshQuery& 
 }
 
 void refine_terrain(const RefineContext& ctx) {
-    const std::shared_ptr<const Model> model = load_model(ctx.terrain.base_dir);
-    ProgressiveMesh pm = model->pm;
-    for (size_t i = 0; i + 1 < ctx.refinements.size(); ++i)
-        apply_refinement(pm, *model, ctx.refinements[i].bbox, ctx.refinements[i].max_error);
-    const Mesh before = pm.current_mesh();
+    const std::shared_ptr<LiveTerrain> live = live_terrain(ctx.terrain.base_dir);
+    const std::shared_ptr<const Model> model = live->model;
+    std::lock_guard<std::mutex> lock(live->mu);
     const Refinement& last = ctx.refinements.back();
-    apply_refinement(pm, *model, last.bbox, last.max_error);
+    bring_to(*live, std::vector<Refinement>(ctx.refinements.begin(), ctx.refinements.end() - 1));
 
-    // Where did the surface change? Expanding a blocked tree may expand neighbours just outside
-    // the box: re-cut every max-zoom tile the changed triangles touch, and no other.
-    const Mesh after = pm.current_mesh();
-    auto key = [&](const Mesh& m, const Triangle& t) {
-        std::array<uint64_t, 3> k{};
-        for (int i = 0; i < 3; ++i) {
-            const Vec3 p = m.positions[t[i]];
-            k[i] = std::hash<double>{}(p.x) ^ (std::hash<double>{}(p.y) << 1) ^ (std::hash<double>{}(p.z) << 2);
-        }
-        std::sort(k.begin(), k.end());
-        return k;
-    };
-    std::map<std::array<uint64_t, 3>, int> count;
-    for (const Triangle& t : before.triangles) count[key(before, t)]++;
-    for (const Triangle& t : after.triangles) count[key(after, t)]--;
-    GeoRect changed{INFINITY, INFINITY, -INFINITY, -INFINITY};
-    auto grow = [&](const Mesh& m, const Triangle& t) {
-        for (uint32_t v : t) {
-            const Vec3 g = model->plane.reverse(m.positions[v]);
-            changed = {std::min(changed.west, g.x), std::min(changed.south, g.y), std::max(changed.east, g.x),
-                       std::max(changed.north, g.y)};
-        }
-    };
-    for (const Triangle& t : before.triangles)
-        if (count[key(before, t)] != 0) grow(before, t);
-    for (const Triangle& t : after.triangles)
-        if (count[key(after, t)] != 0) grow(after, t);
+    // Where did the surface change? Every expansion retriangulates one star (the journal holds
+    // its bounds); blocked trees may open neighbours just outside the box, so this can reach past
+    // it. Re-cut every max-zoom tile those areas touch, and no other.
+    live->journal.clear();
+    live->pm.set_journal(&live->journal);
+    try {
+        refine_box(*live, last.bbox, last.max_error);
+    } catch (...) {
+        live->pm.set_journal(nullptr);
+        live->pm.undo(live->journal, 0);
+        throw;
+    }
+    live->pm.set_journal(nullptr);
+    live->applied.push_back(last);
+    XYBox area{INFINITY, INFINITY, -INFINITY, -INFINITY};
+    for (const ProgressiveMesh::Change& c : live->journal)
+        area = {std::min(area.min_x, c.area.min_x), std::min(area.min_y, c.area.min_y), std::max(area.max_x, c.area.max_x),
+                std::max(area.max_y, c.area.max_y)};
+    live->journal.clear();
+    const Vec3 lo = model->plane.reverse({area.min_x, area.min_y, 0}), hi = model->plane.reverse({area.max_x, area.max_y, 0});
+    const GeoRect changed{lo.x, lo.y, hi.x, hi.y};
+    ProgressiveMesh& pm = live->pm;
 
     // Availability: the build's, plus two deeper levels over every refinement's box.
     std::vector<std::vector<TileRange>> available = model->available;

@@ -672,6 +672,7 @@ void ProgressiveMesh::apply_collapse(uint32_t from, uint32_t to, uint32_t q) {
     set_visible(q, true);
     --carrying_count_;
     ++collapse_ops_;
+    if (journal_) journal(q, false);
 }
 
 void ProgressiveMesh::apply_expand(uint32_t p) {
@@ -705,6 +706,61 @@ void ProgressiveMesh::apply_expand(uint32_t p) {
     err_valid_[p] = 0;
     ++carrying_count_;
     ++expand_ops_;
+    if (journal_) journal(p, true);
+}
+
+// scratch_ holds the corners of every triangle the operation left (the changed star); they span
+// the changed area, since the star's outline does not move.
+void ProgressiveMesh::journal(uint32_t node, bool expanded) {
+    XYBox box{INFINITY, INFINITY, -INFINITY, -INFINITY};
+    for (const ScratchTri& s : scratch_)
+        for (uint32_t c : s.c) {
+            const Vec3& p = npos_[c];
+            box = {std::min(box.min_x, p.x), std::min(box.min_y, p.y), std::max(box.max_x, p.x), std::max(box.max_y, p.y)};
+        }
+    journal_->push_back({node, expanded, box});
+}
+
+void ProgressiveMesh::undo(std::vector<Change>& journal, size_t from) {
+    std::vector<Change>* const saved = journal_;
+    journal_ = nullptr;  // the undo is not journaled
+    for (size_t i = journal.size(); i-- > from;) {
+        const uint32_t p = journal[i].node;
+        if (journal[i].expanded) {
+            if (check_collapse(nodes_[p].child[0], nodes_[p].child[1], p, false, false)) {
+                journal_ = saved;
+                throw std::logic_error("progressive mesh: cannot undo the expansion of node " + std::to_string(p));
+            }
+            apply_collapse(nodes_[p].child[0], nodes_[p].child[1], p);
+        } else {
+            if (check_expand(p, nullptr, false)) {
+                journal_ = saved;
+                throw std::logic_error("progressive mesh: cannot undo the collapse into node " + std::to_string(p));
+            }
+            apply_expand(p);
+        }
+    }
+    journal.resize(std::min(journal.size(), from));
+    journal_ = saved;
+}
+
+void ProgressiveMesh::leaves_in(const XYBox& region, std::vector<uint32_t>& out) const {
+    out.clear();
+    const int64_t nx = grid_nx_, ny = grid_ny_;
+    const int64_t i0 = std::max<int64_t>(0, grid_cell((region.min_x - grid_x0_) * grid_inv_, -2, nx + 1));
+    const int64_t i1 = std::min<int64_t>(nx - 1, grid_cell((region.max_x - grid_x0_) * grid_inv_, -2, nx + 1));
+    const int64_t j0 = std::max<int64_t>(0, grid_cell((region.min_y - grid_y0_) * grid_inv_, -2, ny + 1));
+    const int64_t j1 = std::min<int64_t>(ny - 1, grid_cell((region.max_y - grid_y0_) * grid_inv_, -2, ny + 1));
+    for (int64_t j = j0; j <= j1; ++j)
+        for (int64_t i = i0; i <= i1; ++i) {
+            const size_t c = size_t(j) * grid_nx_ + size_t(i);
+            for (uint32_t k = cell_off_[c]; k < cell_off_[c + 1]; ++k) {
+                const uint32_t leaf = cell_leaves_[k];
+                const Vec3& p = orig_.positions[leaf];
+                if (p.x >= region.min_x && p.x <= region.max_x && p.y >= region.min_y && p.y <= region.max_y)
+                    out.push_back(leaf);
+            }
+        }
 }
 
 uint32_t ProgressiveMesh::collapse(uint32_t from, uint32_t to) {

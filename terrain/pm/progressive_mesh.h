@@ -80,6 +80,17 @@ public:
     }
     // Visible neighbours of v (its one-ring), no particular order, no repeats.
     void neighbours(uint32_t v, std::vector<uint32_t>& out) const;
+    // The alive triangle across edge a -> b of alive triangle t (the one holding b -> a), or kNone
+    // on a border. Scans a's star.
+    uint32_t triangle_across(uint32_t t, uint32_t a, uint32_t b) const {
+        for (uint32_t s : star(a)) {
+            if (s == t) continue;
+            const auto& c = cur_[s];
+            for (int i = 0; i < 3; ++i)
+                if (c[i] == b && c[(i + 1) % 3] == a) return s;
+        }
+        return kNone;
+    }
     bool is_boundary(uint32_t v) const;                   // v has a border edge
     bool is_boundary_edge(uint32_t a, uint32_t b) const;  // edge ab has exactly one alive triangle
     // The visible ancestor of original vertex `leaf` (trace up the tree to the cut).
@@ -131,6 +142,27 @@ public:
     // also closes the neighbours' parents; if that does not end valid it is undone.
     size_t refine(const XYBox& region, double max_error);
     size_t coarsen(const XYBox& region, double max_error);
+
+    // Original vertices whose xy lies inside `region` (closed), found through the region grid:
+    // the cost follows the cells the region covers, not the mesh size.
+    void leaves_in(const XYBox& region, std::vector<uint32_t>& out) const;
+
+    // --- journal. While one is set, every expansion and collapse applied (also those made inside
+    // force_expand, refine, coarsen and their undo paths) is appended with the xy bounds of the
+    // triangles it changed (a vertex split or collapse only retriangulates the star it acts on, so
+    // those bounds hold every triangle that changed). A server uses it to re-cut only the tiles a
+    // refinement touched, and to answer a read-only query by refining, reading, and undoing.
+    struct Change {
+        uint32_t node;
+        bool expanded;  // true: `node` was expanded; false: collapsed (created or re-collapsed)
+        XYBox area;
+    };
+    void set_journal(std::vector<Change>* journal) { journal_ = journal; }
+    // Reverts entries [from, end) of `journal` in reverse order and erases them: each is the exact
+    // inverse of a state change that happened, so it is always legal (checked topologically; a
+    // failure throws std::logic_error). A collapse that created a node is undone by expanding it:
+    // the node stays in the forest, invisible.
+    void undo(std::vector<Change>& journal, size_t from);
 
     // --- persistence: versioned binary file (original vertices and triangles, forest, current cut).
     // load() throws std::runtime_error with a clear message on a corrupt, truncated or foreign file.
@@ -208,6 +240,8 @@ private:
     mutable uint32_t q_id_ = kNone, q_leaf_ = kNone;  // the not-yet-created collapse node during a check
     mutable std::array<uint32_t, 2> e_tris_{kNone, kNone}, e_third_{kNone, kNone};
     size_t expand_ops_ = 0, collapse_ops_ = 0;
+    std::vector<Change>* journal_ = nullptr;  // not owned
+    void journal(uint32_t node, bool expanded);
     uint32_t next_stamp() const;
     void ensure_scratch(size_t n) const;
     uint32_t leaf_of(uint32_t c) const { return c == q_id_ ? q_leaf_ : nodes_[c].position_leaf; }

@@ -17,17 +17,6 @@ bool PostLocator::still_valid(uint32_t post) const {
     return t != kNone && pm_.is_alive(t) && pm_.current_triangle(t) == corners_[post];
 }
 
-// The alive triangle across edge (a -> b) of triangle t, i.e. the one holding the edge b -> a.
-static uint32_t across(const ProgressiveMesh& pm, uint32_t t, uint32_t a, uint32_t b) {
-    for (uint32_t s : pm.star(a)) {
-        if (s == t) continue;
-        const auto c = pm.current_triangle(s);
-        for (int i = 0; i < 3; ++i)
-            if (c[i] == b && c[(i + 1) % 3] == a) return s;
-    }
-    return kNone;
-}
-
 // Visibility walk from a triangle of the post's representative's star towards the post. A
 // triangle whose corners all see the post on their inner side contains it. Choosing among
 // several crossable edges at random keeps the walk from cycling in a non-Delaunay mesh.
@@ -45,7 +34,7 @@ uint32_t PostLocator::locate(uint32_t post) {
         if (n == 0) return t;
         rng_ = rng_ * 1664525u + 1013904223u;
         const int i = crossable[(rng_ >> 16) % n];
-        const uint32_t next = across(pm_, t, c[i], c[(i + 1) % 3]);
+        const uint32_t next = pm_.triangle_across(t, c[i], c[(i + 1) % 3]);
         if (next == kNone) return search(post);  // at a border of a non-convex domain: search instead
         t = next;
     }
@@ -69,7 +58,7 @@ uint32_t PostLocator::search(uint32_t post) {
             if (signed_area2_xy(node_point(c[i]), node_point(c[(i + 1) % 3]), q) < 0) inside = false;
         if (inside) return t;
         for (int i = 0; i < 3; ++i) {
-            const uint32_t n = across(pm_, t, c[i], c[(i + 1) % 3]);
+            const uint32_t n = pm_.triangle_across(t, c[i], c[(i + 1) % 3]);
             if (n != kNone && std::find(seen.begin(), seen.end(), n) == seen.end()) {
                 seen.push_back(n);
                 queue.push_back(n);

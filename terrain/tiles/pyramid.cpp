@@ -5,6 +5,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "terrain/pm/region_mesh.h"
 #include "terrain/tiles/clip.h"
 #include "terrain/tiles/gzip.h"
 #include "terrain/tiles/quantized_mesh.h"
@@ -160,22 +161,32 @@ std::vector<TileRange> ranges_of(int z, std::vector<TileId> tiles) {
     return merged;
 }
 
-std::vector<TileId> cut_level_tiles(const ProgressiveMesh& pm, const GeoPlane& plane, int z, const GeoRect& region,
-                                    const std::vector<std::vector<TileRange>>& available, const TileSink& sink,
-                                    LevelReport& report) {
-    const Mesh mesh = pm.current_mesh();
+namespace {
+
+// The rectangle of a range of tiles (degrees).
+GeoRect tiles_rect(int z, const TileRange& r) {
+    const GeoRect a = tile_rect({z, r.start_x, r.start_y}), b = tile_rect({z, r.end_x, r.end_y});
+    return {std::min(a.west, b.west), std::min(a.south, b.south), std::max(a.east, b.east), std::max(a.north, b.north)};
+}
+
+// The tiles of level z over `region`, cut from `mesh` (the current surface, or the part of it over
+// the region: the result is the same).
+std::vector<TileId> cut_tiles(const Mesh& mesh, const GeoPlane& plane, int z, const GeoRect& region,
+                              const std::vector<std::vector<TileRange>>& available, const TileSink& sink,
+                              LevelReport& report) {
     const std::vector<Vec3> geo = plane.reverse(mesh.positions);  // lon, lat, h
     const std::vector<Vec3> normals = ecef_vertex_normals(mesh, geo);
     report.mesh_triangles = mesh.triangles.size();
 
     std::map<uint64_t, std::vector<uint32_t>> buckets;  // ordered: deterministic output order
     const TileRange want = tiles_covering(region, z);
+    const GeoRect cover = tiles_rect(z, want);  // whole tiles: a tile is cut with all its triangles
     for (uint32_t f = 0; f < mesh.triangles.size(); ++f) {
         const Triangle& t = mesh.triangles[f];
         const Vec3 &a = geo[t[0]], &b = geo[t[1]], &c = geo[t[2]];
         GeoRect box{std::min({a.x, b.x, c.x}), std::min({a.y, b.y, c.y}), std::max({a.x, b.x, c.x}),
                     std::max({a.y, b.y, c.y})};
-        if (box.east < region.west || box.west > region.east || box.north < region.south || box.south > region.north)
+        if (box.east < cover.west || box.west > cover.east || box.north < cover.south || box.south > cover.north)
             continue;
         const TileRange r = tiles_covering(box, z);
         for (uint32_t y = std::max(r.start_y, want.start_y); y <= std::min(r.end_y, want.end_y); ++y)
@@ -218,6 +229,21 @@ std::vector<TileId> cut_level_tiles(const ProgressiveMesh& pm, const GeoPlane& p
         written.push_back(id);
     }
     return written;
+}
+
+}  // namespace
+
+std::vector<TileId> cut_level_tiles(const ProgressiveMesh& pm, const GeoPlane& plane, int z, const GeoRect& region,
+                                    const std::vector<std::vector<TileRange>>& available, const TileSink& sink,
+                                    LevelReport& report) {
+    // Only the surface over the region's tiles is read: the plane is linear in lon and lat, so
+    // they map to an xy rectangle (grown by a hair against rounding; the cut tests in degrees again).
+    const GeoRect cover = tiles_rect(z, tiles_covering(region, z));
+    const Vec3 lo = plane.forward({cover.west, cover.south, 0}), hi = plane.forward({cover.east, cover.north, 0});
+    const double eps = 1e-9 * (1 + std::max({std::fabs(lo.x), std::fabs(lo.y), std::fabs(hi.x), std::fabs(hi.y)}));
+    const XYBox box{std::min(lo.x, hi.x) - eps, std::min(lo.y, hi.y) - eps, std::max(lo.x, hi.x) + eps,
+                    std::max(lo.y, hi.y) + eps};
+    return cut_tiles(region_mesh(pm, box), plane, z, region, available, sink, report);
 }
 
 PyramidResult build_pyramid(ProgressiveMesh& pm, const GeoPlane& plane, const PyramidOptions& options,
@@ -276,7 +302,7 @@ PyramidResult build_pyramid(ProgressiveMesh& pm, const GeoPlane& plane, const Py
         const CutStats cut = cut_to_vertical_error(pm, locator, posts, report.target_error);
         report.measured_error = cut.max_error;
         report.posts_over = cut.posts_over;
-        cut_level_tiles(pm, plane, z, bounds, result.available, sink, report);
+        cut_tiles(pm.current_mesh(), plane, z, bounds, result.available, sink, report);
         result.levels.push_back(report);
     }
     if (options.progress) options.progress(1.0, "tile");

@@ -9,11 +9,13 @@
 #include <cstring>
 #include <fstream>
 #include <random>
+#include <set>
 #include <sstream>
 
 #include "terrain/mesh/mesh.h"
 #include "terrain/mesh/mesh_io.h"
 #include "terrain/pm/progressive_mesh.h"
+#include "terrain/pm/region_mesh.h"
 
 using namespace terrain;
 
@@ -582,4 +584,121 @@ TEST(ProgressiveMesh, SaveLoadRoundTripAndCorruptFiles) {
     }
     std::remove(path.c_str());
     std::remove(bad.c_str());
+}
+
+// ---------------------------------------------------------------- journal, undo, region reads
+
+namespace {
+// Whether triangle abc meets the rectangle (separating axes: the rectangle's two, the triangle's three).
+bool triangle_meets_box(Vec3 a, Vec3 b, Vec3 c, const XYBox& r) {
+    if (std::max({a.x, b.x, c.x}) < r.min_x || std::min({a.x, b.x, c.x}) > r.max_x ||
+        std::max({a.y, b.y, c.y}) < r.min_y || std::min({a.y, b.y, c.y}) > r.max_y)
+        return false;
+    const Vec3 corners[4] = {{r.min_x, r.min_y, 0}, {r.max_x, r.min_y, 0}, {r.max_x, r.max_y, 0}, {r.min_x, r.max_y, 0}};
+    const Vec3 t[3] = {a, b, c};
+    const double s = signed_area2_xy(a, b, c) > 0 ? 1 : -1;
+    for (int k = 0; k < 3; ++k) {
+        bool all_out = true;
+        for (const Vec3& q : corners) all_out = all_out && s * signed_area2_xy(t[k], t[(k + 1) % 3], q) < 0;
+        if (all_out) return false;
+    }
+    return true;
+}
+
+std::set<std::array<uint32_t, 3>> alive_set(const ProgressiveMesh& pm) {
+    std::set<std::array<uint32_t, 3>> s;
+    for (uint32_t t = 0; t < pm.original().triangles.size(); ++t)
+        if (pm.is_alive(t)) s.insert(pm.current_triangle(t));
+    return s;
+}
+}  // namespace
+
+TEST(ProgressiveMesh, JournalBoundsEveryChangeAndUndoRestoresTheCut) {
+    ProgressiveMesh pm(blanca(60), SurfaceKind::terrain);
+    const long chi0 = euler_characteristic(pm.original());
+    simplify_randomly(pm, pm.original().vertex_count() / 20, 5);
+    const Box3 bb = pm.original().bounds();
+    const double w = bb.max.x - bb.min.x, h = bb.max.y - bb.min.y;
+    std::mt19937_64 rng(9);
+    std::uniform_real_distribution<double> u(0, 1);
+    for (int round = 0; round < 6; ++round) {
+        const auto before = alive_set(pm);
+        const size_t faces = pm.face_count(), nodes = pm.node_count();
+        std::vector<ProgressiveMesh::Change> journal;
+        pm.set_journal(&journal);
+        const double x = bb.min.x + u(rng) * 0.8 * w, y = bb.min.y + u(rng) * 0.8 * h;
+        const XYBox box{x, y, x + 0.15 * w, y + 0.15 * h};
+        pm.refine(box, round % 2 ? 0 : 2.0);
+        if (round % 3 == 2) pm.coarsen(box, 1e30);  // collapses journaled too
+        pm.set_journal(nullptr);
+        ASSERT_FALSE(journal.empty());
+        ASSERT_EQ(check_current(pm, chi0), "");
+
+        // Every triangle that differs from before lies inside the union of the journal's areas.
+        XYBox area{INFINITY, INFINITY, -INFINITY, -INFINITY};
+        for (const auto& c : journal)
+            area = {std::min(area.min_x, c.area.min_x), std::min(area.min_y, c.area.min_y),
+                    std::max(area.max_x, c.area.max_x), std::max(area.max_y, c.area.max_y)};
+        const auto after = alive_set(pm);
+        size_t changed = 0;
+        auto check_inside = [&](const std::array<uint32_t, 3>& t) {
+            ++changed;
+            for (uint32_t v : t) EXPECT_TRUE(inside(area, pm.position(v))) << "round " << round;
+        };
+        for (const auto& t : after)
+            if (!before.count(t)) check_inside(t);
+        for (const auto& t : before)
+            if (!after.count(t)) check_inside(t);
+        if (round % 3 != 2) {
+            EXPECT_GT(changed, 0u);  // (a full coarsen may restore the cut exactly)
+        }
+
+        pm.undo(journal, 0);
+        EXPECT_TRUE(journal.empty());
+        ASSERT_EQ(check_current(pm, chi0), "");
+        EXPECT_EQ(pm.face_count(), faces);
+        EXPECT_GE(pm.node_count(), nodes);
+        EXPECT_EQ(alive_set(pm), before) << "round " << round;
+    }
+}
+
+TEST(ProgressiveMesh, RegionMeshHoldsEveryTriangleOverTheRegion) {
+    ProgressiveMesh pm(blanca(60), SurfaceKind::terrain);
+    simplify_randomly(pm, pm.original().vertex_count() / 15, 21);
+    const Box3 bb = pm.original().bounds();
+    const double w = bb.max.x - bb.min.x, h = bb.max.y - bb.min.y;
+    pm.refine({bb.min.x + 0.2 * w, bb.min.y + 0.2 * h, bb.min.x + 0.4 * w, bb.min.y + 0.4 * h}, 0);
+    std::mt19937_64 rng(4);
+    std::uniform_real_distribution<double> u(0, 1);
+    for (int i = 0; i < 40; ++i) {
+        // Regions from a fraction of a post spacing (no vertex inside) to half the data set.
+        const double size = std::pow(10.0, -3 + 2.7 * u(rng)) * w;
+        const double x = bb.min.x + u(rng) * w, y = bb.min.y + u(rng) * h;
+        const XYBox region{x, y, x + size, y + size};
+        std::vector<uint32_t> nodes;
+        const Mesh part = region_mesh(pm, region, &nodes);
+        ASSERT_EQ(nodes.size(), part.positions.size());
+        std::set<std::array<uint32_t, 3>> got;
+        for (const Triangle& t : part.triangles) {
+            std::array<uint32_t, 3> c{nodes[t[0]], nodes[t[1]], nodes[t[2]]};
+            got.insert(c);
+        }
+        const std::set<std::array<uint32_t, 3>> all = alive_set(pm);
+        size_t meeting = 0;
+        for (const auto& c : all) {
+            if (!triangle_meets_box(pm.position(c[0]), pm.position(c[1]), pm.position(c[2]), region)) continue;
+            ++meeting;
+            EXPECT_TRUE(got.count(c)) << "region " << i << " misses a triangle over it: size " << size << " at " << x - bb.min.x << "," << y - bb.min.y
+                                      << " of " << w << "x" << h << " tri " << pm.position(c[0]).x - bb.min.x << "," << pm.position(c[0]).y - bb.min.y << " "
+                                      << pm.position(c[1]).x - bb.min.x << "," << pm.position(c[1]).y - bb.min.y << " "
+                                      << pm.position(c[2]).x - bb.min.x << "," << pm.position(c[2]).y - bb.min.y << " got " << got.size();
+        }
+        for (const auto& c : got) EXPECT_TRUE(all.count(c));  // only current triangles
+        if (x + size <= bb.max.x && y + size <= bb.max.y) {
+            EXPECT_GT(meeting, 0u);
+        }
+        EXPECT_LT(got.size(), all.size() / 2 + 200) << "region " << i << " read far more than its part";
+        // Ordered as current_mesh(): increasing node ids.
+        EXPECT_TRUE(std::is_sorted(nodes.begin(), nodes.end()));
+    }
 }

@@ -180,3 +180,45 @@ TEST(Pyramid, HaystackRockPointCloud) {
     const Built b = build(TERRAIN_SAMPLES "/Haystack_Rock.las");
     check_pyramid(b);
 }
+
+// A refinement re-cuts only the tiles over its area from the part of the mesh there
+// (region_mesh): each such tile must come out byte for byte as a cut from the whole mesh.
+TEST(Pyramid, RegionCutEqualsTheWholeMeshCut) {
+    const IngestResult data = ingest(TERRAIN_SAMPLES "/blanca.asc");
+    TerrainModel model = build_terrain_model(data);
+    PyramidOptions po;
+    po.post_spacing_m = data.post_spacing_m;
+    std::map<std::tuple<int, uint32_t, uint32_t>, std::vector<uint8_t>> whole;
+    const PyramidResult pyramid = build_pyramid(model.pm, model.plane, po, [&](const TileId& id, const std::vector<uint8_t>& b) {
+        whole[{id.z, id.x, id.y}] = b;
+    });
+    // build_pyramid cut the last level from the whole current mesh and left pm at that cut.
+    const int z = pyramid.max_zoom;
+    const GeoRect& bb = pyramid.bounds;
+    const double w = bb.east - bb.west, h = bb.north - bb.south;
+    size_t compared = 0;
+    for (const GeoRect r : {GeoRect{bb.west + 0.3 * w, bb.south + 0.4 * h, bb.west + 0.32 * w, bb.south + 0.41 * h},
+                            GeoRect{bb.west + 0.6 * w, bb.south + 0.1 * h, bb.west + 0.8 * w, bb.south + 0.3 * h},
+                            GeoRect{bb.west - 0.1 * w, bb.north - 0.05 * h, bb.west + 0.1 * w, bb.north + 0.1 * h}}) {
+        LevelReport report;
+        size_t here = 0;
+        cut_level_tiles(model.pm, model.plane, z, r, pyramid.available, [&](const TileId& id, const std::vector<uint8_t>& b) {
+            ++here;
+            const auto it = whole.find({id.z, id.x, id.y});
+            ASSERT_NE(it, whole.end()) << id.z << "/" << id.x << "/" << id.y;
+            if (b != it->second) {
+                const QuantizedMeshTile x = decode(b), y = decode(it->second);
+                ADD_FAILURE() << "tile " << id.z << "/" << id.x << "/" << id.y << " v " << x.vertex_count() << " vs " << y.vertex_count()
+                              << " t " << x.triangle_count() << " vs " << y.triangle_count() << " u " << (x.u == y.u) << " v " << (x.v == y.v)
+                              << " h " << (x.h == y.h) << " idx " << (x.indices == y.indices) << " n " << (x.oct_normals == y.oct_normals)
+                              << " meta " << (x.metadata_json == y.metadata_json) << " hdr " << (x.header.min_height == y.header.min_height) << " " << x.header.center.x - y.header.center.x;
+            }
+        }, report);
+        EXPECT_GT(here, 0u);
+        EXPECT_EQ(here, report.tiles);
+        // Read only the part over the region, not the whole level.
+        EXPECT_LT(report.mesh_triangles, pyramid.levels.back().mesh_triangles / 2);
+        compared += here;
+    }
+    EXPECT_GE(compared, 4u);
+}
