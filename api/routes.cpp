@@ -263,7 +263,13 @@ struct Api {
             StaticFile f = cesium ? cesium_file(config.viewer_dir, req.matches[1]) : viewer_file(config.viewer_dir, req.matches[1]);
             res.set_header("Cache-Control", cesium ? "public, max-age=3600" : "no-cache");
             res.status = 200;
-            res.set_content(std::move(f.body), f.content_type);
+            // Through a fixed-length content provider, which cpp-httplib sends as is: set_content()
+            // would compress per request, with brotli at its slowest quality when the browser
+            // offers br (20 s for the 5.8 MB Cesium.js).
+            auto body = std::make_shared<std::string>(std::move(f.body));
+            res.set_content_provider(body->size(), f.content_type, [body](size_t offset, size_t length, httplib::DataSink& sink) {
+                return sink.write(body->data() + offset, length);
+            });
         });
     }
 

@@ -4,24 +4,23 @@
 // CesiumJS's geometric error), a box tool that POSTs a refinement and reloads the tiles, and a
 // before/after toggle.
 //
-// "Before" is honest about its source: the service serves only the current version of each tile,
-// so this page keeps the tile data it received before the last refinement and shows those again.
-// A tile it never received is fetched now (the panel counts them): outside the refined box it is
-// byte-identical, inside it is the refined tile.
+// "Before" is the provider of the previous layer.json. Its tile URLs carry the old version
+// (?v=1.0.N) and the service serves only the current tiles, so this page keeps the tile bytes it
+// received, by URL, and answers old URLs from them. An old URL it never fetched comes back from
+// the server with the current (refined) tile: the panel counts those.
 'use strict';
 
 const params = new URLSearchParams(location.search);
 const state = {
   terrain: null,        // GET /v1/terrains/{id} record of the shown terrain
   current: null,        // provider of the newest version
-  before: null,         // provider of the version before the last refinement, kept tiles frozen
+  latestVersion: null,  // layer.json version the server serves now
+  before: null,         // provider of the version before the last refinement
   mode: 'after',
   refinements: [],      // the terrain's refinements (GET .../refinements, then POST answers)
   errors: [],           // terrainProvider.errorEvent messages
-  tileLoads: 0,         // tiles received from the server by any provider of this page
   stats: null,          // last per-frame summary (see updateStats)
 };
-const KEEP_TILES = 5000;  // tile data kept per provider for the "before" view
 
 // Lite settings: software WebGL (SwiftShader) draws about 10 frames/s with these instead of 1-2.
 const viewer = new Cesium.Viewer('globe', {
@@ -63,27 +62,26 @@ async function getJson(url, init) {
   return body;
 }
 
-// A CesiumTerrainProvider on the terrain's layer.json whose tile requests are counted, and whose
-// tile data is kept (up to KEEP_TILES) so it can be shown again as "before" once frozen.
+// A CesiumTerrainProvider on the terrain's layer.json whose tile errors are collected.
 async function makeProvider(id) {
-  const provider = await Cesium.CesiumTerrainProvider.fromUrl(`/v1/terrains/${id}/`, { requestVertexNormals: true });
-  const kept = new Map();
+  const url = `/v1/terrains/${id}/`;
+  const layer = await getJson(`${url}layer.json`);
+  const provider = await Cesium.CesiumTerrainProvider.fromUrl(url, { requestVertexNormals: true });
+  // CesiumJS asks for every level-0 tile (with metadataAvailability it assumes they all exist),
+  // also one that layer.json does not list, like the other hemisphere of a small terrain: the bare
+  // ellipsoid stands in for it instead of a 404.
+  const roots = (layer.available && layer.available[0]) || [];
   const request = provider.requestTileGeometry.bind(provider);
-  provider.kept = kept;
-  provider.frozen = false;
-  provider.fetchedWhileFrozen = 0;
   provider.requestTileGeometry = (x, y, level, req) => {
-    const key = `${level}/${x}/${y}`;
-    if (provider.frozen && kept.has(key)) return Promise.resolve(kept.get(key));
-    const promise = request(x, y, level, req);
-    if (!promise) return promise;  // throttled: Cesium asks again later
-    return promise.then((data) => {
-      state.tileLoads++;
-      if (provider.frozen) provider.fetchedWhileFrozen++;
-      else if (kept.size < KEEP_TILES) kept.set(key, data);
-      return data;
-    });
+    if (level === 0 && !roots.some((r) => x >= r.startX && x <= r.endX && y >= r.startY && y <= r.endY)) {
+      const ellipsoid = new Cesium.HeightmapTerrainData({ buffer: new Uint16Array(4), width: 2, height: 2, childTileMask: 0 });
+      ellipsoid.standIn = true;
+      return Promise.resolve(ellipsoid);
+    }
+    return request(x, y, level, req);
   };
+  provider.version = layer.version;
+  state.latestVersion = layer.version;
   provider.errorEvent.addEventListener((e) => {
     state.errors.push(e.message || String(e));
     status(`tile error: ${e.message}`, true);
@@ -91,13 +89,52 @@ async function makeProvider(id) {
   return provider;
 }
 
+// Tile bytes by URL (the URL names the version: the bytes never change under it), oldest out
+// first past the limit, and per version how each tile request was answered.
+const tileStore = { bytes: new Map(), size: 0, limit: 256 << 20 };
+const tileAnswers = new Map();  // version -> { server, memory, late }
+function countAnswer(version, kind) {
+  const a = tileAnswers.get(version) || { server: 0, memory: 0, late: 0 };
+  a[kind]++;
+  tileAnswers.set(version, a);
+}
+const fetchArrayBuffer = Cesium.Resource.prototype.fetchArrayBuffer;
+Cesium.Resource.prototype.fetchArrayBuffer = function () {
+  const url = this.url;
+  const version = (url.match(/\.terrain\?v=([\d.]+)/) || [])[1];
+  if (!version) return fetchArrayBuffer.call(this);
+  const kept = tileStore.bytes.get(url);
+  if (kept) {
+    countAnswer(version, 'memory');
+    return Promise.resolve(kept.slice(0));
+  }
+  const promise = fetchArrayBuffer.call(this);
+  if (!promise) return promise;  // throttled: CesiumJS asks again later
+  return promise.then((buffer) => {
+    if (version !== state.latestVersion) {
+      countAnswer(version, 'late');  // the server answered with a newer tile: do not keep it as this version's
+    } else if (buffer) {
+      countAnswer(version, 'server');
+      tileStore.bytes.set(url, buffer.slice(0));
+      tileStore.size += buffer.byteLength;
+      for (const [u, b] of tileStore.bytes) {
+        if (tileStore.size <= tileStore.limit) break;
+        tileStore.bytes.delete(u);
+        tileStore.size -= b.byteLength;
+      }
+    }
+    return buffer;
+  });
+};
+
 function boundsRectangle(b) { return Cesium.Rectangle.fromDegrees(b[0], b[1], b[2], b[3]); }
 
 // Looks at the middle of a [w,s,e,n] box from the south, tilted, from far enough to see it all.
-function flyToBox(box, pitchDegrees = -50) {
+async function flyToBox(box, pitchDegrees = -50) {
   const rect = boundsRectangle(box);
-  const center = Cesium.Rectangle.center(rect);
-  center.height = globe.getHeight(center) ?? 0;
+  let center = Cesium.Rectangle.center(rect);
+  // The terrain's height there (the camera would start inside a mountain otherwise).
+  [center] = await Cesium.sampleTerrainMostDetailed(viewer.terrainProvider, [center]).catch(() => [center]);
   const diag = Cesium.Cartesian3.distance(
     Cesium.Cartesian3.fromRadians(rect.west, rect.south), Cesium.Cartesian3.fromRadians(rect.east, rect.north));
   viewer.camera.lookAt(Cesium.Cartographic.toCartesian(center),
@@ -144,7 +181,7 @@ async function selectTerrain(id) {
   $('max-error').max = record.target_error;
   $('max-error').value = Math.min(Number($('max-error').value), record.target_error / 2);
   lightFrom(record.bounds);
-  flyToBox(record.bounds);
+  await flyToBox(record.bounds);
   viewer.entities.removeAll();
   history.replaceState(null, '', `?terrain=${id}`);
   status(`${record.name}: ${record.counts.triangles} TIN triangles, levels ${record.levels.min_zoom}-${record.levels.max_zoom}, version ${record.version}`);
@@ -157,7 +194,7 @@ function setModeButtons() {
   }
 }
 
-// "after" shows the newest tiles, "before" the tiles kept from before the last refinement.
+// "after" shows the newest tiles, "before" the previous version's (see the top of this file).
 function setMode(mode) {
   if (mode === 'before' && !state.before) throw new Error('no refinement yet: nothing to compare with');
   state.mode = mode;
@@ -189,18 +226,17 @@ async function refine(box, maxError) {
   const answer = await getJson(`/v1/terrains/${id}/refinements`, {
     method: 'POST', headers, body: JSON.stringify({ bbox: box, max_error: maxError }),
   });
+  state.latestVersion = `1.0.${answer.version}`;  // layer.json's version from now on (api/openapi.yaml)
   state.refinements.push(answer);
   state.terrain = await getJson(`/v1/terrains/${id}`);
-  // Freeze the provider that was current (its layer.json is the old version's) and reload.
-  const old = state.mode === 'before' ? state.before : state.current;
-  old.frozen = true;
-  state.before = old;
+  // Keep the provider that was current (the old version's layer.json) for "before", and reload.
+  state.before = state.current;
   state.current = await makeProvider(id);
   state.mode = 'after';
   viewer.terrainProvider = state.current;
   setModeButtons();
   outlineBox(answer.bbox, Cesium.Color.YELLOW);
-  status(`refined in ${answer.seconds.toFixed(2)} s: version ${answer.version}, new tiles loading`);
+  status(`refined in ${answer.seconds.toFixed(2)} s: version ${answer.version}, tiles reloaded`);
   return answer;
 }
 
@@ -253,11 +289,14 @@ handler.setInputAction((move) => {
 function updateStats() {
   const tiles = globe._surface._tilesToRender;
   const levels = new Map();
-  let fill = 0;
+  let fill = 0, upsampled = 0, standIns = 0;
   for (const tile of tiles) {
     const s = tile.data;
-    // A fill tile is a placeholder CesiumJS makes up while data loads: not from the server.
+    // Not from the server: a fill tile is a placeholder CesiumJS makes up while data loads; an
+    // upsampled one is a parent's triangles cut smaller where the server has no deeper tile.
     if (!s || !s.mesh || s.renderedMesh !== s.mesh) { fill++; continue; }
+    if (s.terrainData && s.terrainData.standIn) { standIns++; continue; }
+    if (s.terrainData && s.terrainData.wasCreatedByUpsampling()) { upsampled++; continue; }
     const l = levels.get(tile.level) || { tiles: 0, triangles: 0 };
     l.tiles++;
     l.triangles += s.mesh.indexCountWithoutSkirts / 3;
@@ -273,11 +312,10 @@ function updateStats() {
       cesium: viewer.terrainProvider.getLevelMaximumGeometricError(z) };
   });
   state.stats = {
-    tilesLoaded: globe.tilesLoaded, rendered: tiles.length, fill, levels: rows,
+    tilesLoaded: globe.tilesLoaded, rendered: tiles.length, fill, upsampled, standIns, levels: rows,
     triangles: rows.reduce((n, r) => n + r.triangles, 0), maxLevel: rows.length ? rows[rows.length - 1].z : -1,
-    mode: state.mode,
-    keptShown: state.mode === 'before' ? state.before.kept.size : 0,
-    fetchedWhileFrozen: state.before ? state.before.fetchedWhileFrozen : 0,
+    mode: state.mode, version: viewer.terrainProvider.version,
+    answers: { ...(tileAnswers.get(viewer.terrainProvider.version) || { server: 0, memory: 0, late: 0 }) },
   };
   return state.stats;
 }
@@ -289,9 +327,13 @@ scene.postRender.addEventListener(() => {
   const st = updateStats();
   $('stats').tBodies[0].innerHTML = st.levels.map((r) =>
     `<tr><td>${r.z}</td><td>${r.tiles}</td><td>${r.triangles}</td><td>${r.server}</td><td>${r.cesium.toFixed(1)} m</td></tr>`).join('');
-  const note = st.mode === 'before' ? ` · before: ${st.fetchedWhileFrozen} tiles fetched after the refinement` : '';
-  $('stats').tFoot.innerHTML = `<tr><td>all</td><td>${st.rendered - st.fill}</td><td>${st.triangles}</td>` +
-    `<td colspan="2">${st.tilesLoaded ? 'loaded' : 'loading'}${st.fill ? `, ${st.fill} placeholders` : ''}${note}</td></tr>`;
+  const a = st.answers;
+  const note = ` · v${st.version} tiles: ${a.server} fetched, ${a.memory} from memory` +
+    (a.late ? `, ${a.late} fetched after the refinement (refined if in the box)` : '');
+  const server = st.levels.reduce((n, r) => n + r.tiles, 0);
+  $('stats').tFoot.innerHTML = `<tr><td>all</td><td>${server}</td><td>${st.triangles}</td>` +
+    `<td colspan="2">${st.tilesLoaded ? 'loaded' : 'loading'}${st.upsampled ? `, ${st.upsampled} upsampled by CesiumJS` : ''}` +
+    `${st.fill ? `, ${st.fill} placeholders` : ''}${note}</td></tr>`;
 });
 
 $('wireframe').addEventListener('change', (e) => {
