@@ -1,10 +1,12 @@
 #include "service/storage.h"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <chrono>
 #include <cstring>
 #include <ctime>
@@ -100,6 +102,30 @@ void rename_durable(const std::string& from, const std::string& to) {
     if (::rename(from.c_str(), to.c_str()) != 0) throw sys_error("cannot rename " + from + " to", to);
     fsync_dir(parent_of(to));
     if (parent_of(from) != parent_of(to)) fsync_dir(parent_of(from));
+}
+
+DataDirLock::DataDirLock(const std::string& dir) {
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    const std::string path = dir + "/.lock";
+    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw sys_error("cannot open", path);
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+        char buf[32] = {0};
+        const ssize_t n = ::pread(fd_, buf, sizeof buf - 1, 0);
+        ::close(fd_);
+        fd_ = -1;
+        std::string holder = n > 0 ? std::string(buf, size_t(n)) : "unknown";
+        while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
+        throw std::runtime_error("data dir " + dir + " is in use by another terrain-lod serve (pid " + holder + ")");
+    }
+    const std::string pid = std::to_string(::getpid()) + "\n";
+    if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, pid.data(), pid.size(), 0) != ssize_t(pid.size()))
+        std::fprintf(stderr, "data dir lock: cannot write the pid to %s\n", path.c_str());
+}
+
+DataDirLock::~DataDirLock() {
+    if (fd_ >= 0) ::close(fd_);  // closing releases the flock
 }
 
 Storage::Storage(std::string root) : root_(std::move(root)) {

@@ -31,6 +31,21 @@ void fsync_dir(const std::string& dir);
 // rename(2) plus fsync of both parent directories.
 void rename_durable(const std::string& from, const std::string& to);
 
+// An exclusive lock on DIR/.lock held for the life of the object: two servers on one data dir
+// would each recover (delete) the other's work in progress. flock(2), so the kernel releases it on
+// any exit, kill -9 included, and a restart never finds a stale lock. The file holds the pid.
+class DataDirLock {
+public:
+    // Creates DIR when missing; throws std::runtime_error naming the holder's pid when locked.
+    explicit DataDirLock(const std::string& dir);
+    ~DataDirLock();
+    DataDirLock(const DataDirLock&) = delete;
+    DataDirLock& operator=(const DataDirLock&) = delete;
+
+private:
+    int fd_ = -1;
+};
+
 class Storage {
 public:
     // Creates the layout under `root` when missing. Throws when `root` is not a writable directory.

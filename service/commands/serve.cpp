@@ -12,6 +12,7 @@
 #include "service/config.h"
 #include "service/http_server.h"
 #include "service/service.h"
+#include "service/storage.h"
 
 namespace terrain::cli {
 
@@ -31,6 +32,7 @@ static int run_serve(const std::vector<std::string>& argv) {
     so.tile_cache_bytes = c.tile_cache;
     so.max_points = c.max_points;
     so.max_job_memory = c.max_job_memory;
+    const service::DataDirLock lock(c.data_dir);  // before recovery touches anything
     service::Service svc(c.data_dir, service::default_pipeline(), so);
     const auto& rec = svc.recovery();
     std::fprintf(stderr, "%s\n",

@@ -3,6 +3,8 @@
 
 #include <set>
 
+#include <unistd.h>
+
 #include "api/validate.h"
 #include "service/storage.h"
 #include "test_util.h"
@@ -36,6 +38,24 @@ TEST(Storage, CreatesTheLayout) {
     Storage s(d.str() + "/data");
     EXPECT_EQ(listing(d.path / "data"), (std::set<std::string>{"jobs", "terrains", "tmp", "uploads"}));
     EXPECT_EQ(s.upload_path("ab"), d.str() + "/data/uploads/ab.upload");
+}
+
+TEST(Storage, DataDirLockIsExclusiveAndNamesTheHolder) {
+    TempDir d("lock");
+    const std::string dir = d.str() + "/data";
+    {
+        const DataDirLock first(dir);
+        try {
+            const DataDirLock second(dir);
+            ADD_FAILURE() << "a second lock on the same data dir was granted";
+        } catch (const std::runtime_error& e) {
+            const std::string msg = e.what();
+            EXPECT_NE(msg.find("in use by another terrain-lod serve"), std::string::npos) << msg;
+            EXPECT_NE(msg.find("pid " + std::to_string(::getpid())), std::string::npos) << msg;
+        }
+        const DataDirLock other(d.str() + "/elsewhere");  // another dir is independent
+    }
+    const DataDirLock again(dir);  // released with its holder
 }
 
 // Builds by hand every state a crash (kill -9, power loss after the last fsync) can leave, then
