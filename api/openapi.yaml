@@ -171,7 +171,9 @@ paths:
         - {name: max_zoom, in: query, schema: {type: integer, minimum: 0, maximum: 24},
            description: 'deepest tile level; default: chosen by the build from the data resolution'}
         - {name: anneal_seconds, in: query, schema: {type: number, minimum: 0, maximum: 3600, default: 2.0},
-           description: 'time budget of the simulated-annealing optimisation; 0 disables it'}
+           description: 'time budget of the simulated-annealing optimisation; 0 disables it. Accepted and
+             recorded with the terrain, but the current build does not anneal its tile levels yet: levels are
+             greedy cuts at their vertical error (the annealer runs from the CLI, `terrain-lod simplify --method sa`)'}
       requestBody:
         required: true
         content:
