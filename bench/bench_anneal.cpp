@@ -1,25 +1,34 @@
-// Simulated annealing over collapse trees against the greedy baselines (the paper's figures 7-9):
-// true two-sided Hausdorff (Metro-style measurer, % of the bbox diagonal) at a fixed face count for
-// QEM, shortest edge, SA from random collapses, SA from QEM (tuned and the paper's uniform proposal),
-// plus an ablation of the annealing energy. A bench CLI printing markdown tables:
-//   bench_anneal [--meshes cow,bunny,terrain] [--ratios 10,5,2,1] [--moves M] [--ablation 0|1] [--acceptance A]
+// Simulated annealing over collapse trees against the greedy baselines: the paper's figures 7-9
+// ("A Simulated Annealing Algorithm for Progressive Mesh Optimization", section V) rebuilt. True
+// two-sided Hausdorff (our Metro-style measurer, 10 x max face count samples per direction, % of the
+// bbox diagonal) at 10, 5, 2 and 1 % of the faces for QEM, shortest edge, SA from random collapses,
+// SA from QEM with the tuned proposal and with the paper's uniform one; moves per second; the time SA
+// from random collapses needs to get its sample max down to QEM's, and the time SA from QEM needs to
+// reach the state it keeps, both as multiples of QEM's own time. Terrain rows add the vertical
+// error at the posts, flipped triangles and posts outside (the anchors.md columns).
+//   bench_anneal [--meshes cow,bunny,terrain] [--terrain MESH.ply] [--ratios 10,5,2,1] [--moves M]
+//                [--seed S] [--csv OUT.csv]
+// bench/anneal_figures.sh builds the terrain crop, runs this and draws docs/anneal-hausdorff.svg.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <functional>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "terrain/error/hausdorff.h"
+#include "terrain/error/vertical_error.h"
 #include "terrain/mesh/mesh_io.h"
 #include "terrain/simplify/anneal.h"
 #include "terrain/simplify/qem.h"
-#include "tests/error/test_meshes.h"
+#include "terrain/simplify/sa_energy.h"
 
 using namespace terrain;
 
 namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 struct Input {
     std::string name;
@@ -35,105 +44,140 @@ std::vector<std::string> split(const std::string& s) {
     return out;
 }
 
-Input load(const std::string& name) {
-    if (name == "cow") return {name, read_mesh(TERRAIN_TEST_DATA "/cgal_cow.off"), SurfaceKind::general};
-    if (name == "bunny") return {name, read_mesh(TERRAIN_TEST_DATA "/bunny.off"), SurfaceKind::general};
-    if (name == "terrain")  // Blanca Peak DEM, a 150 x 150 post window as a TIN
-        return {name, terrain::testing::ascii_grid_tin(TERRAIN_TEST_DATA "/../../samples/blanca.asc", 150, 150),
-                SurfaceKind::terrain};
-    std::fprintf(stderr, "unknown mesh %s\n", name.c_str());
-    std::exit(2);
+struct Measured {
+    double pct = 0, seconds = 0;
+    double vmax = 0, vrms = 0, vmax_posts = 0;
+    size_t flipped = 0, outside = 0;
+};
+
+Measured measure(const Input& in, const Mesh& out, double seconds) {
+    Measured m;
+    m.pct = hausdorff(in.mesh, out).hausdorff_pct;
+    m.seconds = seconds;
+    if (in.kind == SurfaceKind::terrain) {
+        const VerticalError v = vertical_error(in.mesh, out);
+        m.vmax = v.max, m.vrms = v.rms_at_posts, m.vmax_posts = v.max_at_posts;
+        m.flipped = v.flipped_triangles, m.outside = v.posts_outside;
+    }
+    return m;
 }
 
-double pct(const Mesh& ref, const ProgressiveMesh& pm) { return hausdorff(ref, pm.current_mesh()).hausdorff_pct; }
-
 struct SaRun {
-    double pct = 0, init_pct = 0, mps = 0, acc = 0, seconds = 0;
+    Measured m;
+    double init_pct = 0, mps = 0, acc = 0, seconds = 0, init_seconds = 0, best_seconds = 0, watch_seconds = -1;
+    size_t moves = 0;
 };
 
 SaRun run_sa(const Input& in, size_t target, const std::string& init, AnnealOptions o) {
     ProgressiveMesh pm(in.mesh, in.kind);
+    const auto t0 = Clock::now();
     if (init == "qem") simplify_qem(pm, target);
-    else if (init == "shortest") simplify_shortest_edge(pm, target);
     else simplify_random(pm, target, o.seed);
-    const AnnealResult r = anneal(pm, o);
     SaRun s;
+    s.init_seconds = since(t0);
+    const AnnealResult r = anneal(pm, o);
     s.init_pct = 100 * r.initial_hausdorff / r.diagonal;
-    s.pct = pct(in.mesh, pm);
+    s.m = measure(in, pm.current_mesh(), 0);
     s.mps = r.moves_per_second;
     s.acc = r.acceptance_rate;
-    s.seconds = r.seconds;
+    s.seconds = r.seconds + r.setup_seconds;
+    s.best_seconds = r.best_seconds + r.setup_seconds;
+    s.watch_seconds = r.watch_seconds < 0 ? -1 : r.watch_seconds + r.setup_seconds;
+    s.moves = r.moves;
     return s;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-    std::string meshes = "cow,bunny,terrain", ratios = "10,5,2,1";
-    size_t moves = 2000;
-    bool ablation = true;
-    double acceptance = AnnealOptions{}.initial_acceptance;
+    std::string meshes = "cow,bunny,terrain", ratios = "10,5,2,1", terrain_path = "/tmp/sa-bench/blanca513.ply", csv;
+    size_t moves = 50000;
+    uint64_t seed = 1;
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string k = argv[i], v = argv[i + 1];
         if (k == "--meshes") meshes = v;
         else if (k == "--ratios") ratios = v;
         else if (k == "--moves") moves = std::strtoull(v.c_str(), nullptr, 10);
-        else if (k == "--ablation") ablation = v != "0";
-        else if (k == "--acceptance") acceptance = std::strtod(v.c_str(), nullptr);
+        else if (k == "--terrain") terrain_path = v;
+        else if (k == "--seed") seed = std::strtoull(v.c_str(), nullptr, 10);
+        else if (k == "--csv") csv = v;
         else {
-            std::fprintf(stderr, "usage: bench_anneal [--meshes cow,bunny,terrain] [--ratios 10,5,2,1] [--moves M] [--ablation 0|1] [--acceptance A]\n");
+            std::fprintf(stderr, "usage: bench_anneal [--meshes cow,bunny,terrain] [--terrain MESH.ply] [--ratios 10,5,2,1] [--moves M] [--seed S] [--csv OUT.csv]\n");
             return 2;
         }
     }
+    FILE* out_csv = csv.empty() ? nullptr : std::fopen(csv.c_str(), "w");
+    if (out_csv)
+        std::fprintf(out_csv, "mesh,faces,ratio,qem,shortest,sa_random,random_start,sa_qem,sa_qem_uniform,moves_per_s,qem_s,sa_s\n");
     AnnealOptions base;
     base.max_moves = moves;
-    base.initial_acceptance = acceptance;
-    std::printf("moves per run: %zu (tuned proposal unless noted), seed 1, initial acceptance %g\n\n", moves, acceptance);
-    std::printf("| mesh | faces | %% | QEM | shortest | SA random init | SA QEM init (tuned) | SA QEM init (uniform) | SA-QEM / QEM | moves/s (tuned) | acceptance |\n");
-    std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
-    std::vector<Input> inputs;
-    for (const std::string& m : split(meshes)) inputs.push_back(load(m));
-    for (const Input& in : inputs) {
+    base.seed = seed;
+    std::printf("%zu moves per SA run, seed %llu, default options otherwise\n\n", moves, (unsigned long long)seed);
+    std::printf("| mesh | faces | %% | QEM | shortest | SA random init (start) | SA QEM init, tuned | SA QEM init, uniform | tuned / QEM | moves/s | QEM s | SA s | random init reaches QEM's sample max (x QEM time) | SA QEM init reaches its final state (x QEM time) |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    std::vector<std::string> terrain_rows;
+    for (const std::string& name : split(meshes)) {
+        Input in;
+        in.name = name;
+        if (name == "cow") in.mesh = read_mesh(TERRAIN_TEST_DATA "/cgal_cow.off"), in.kind = SurfaceKind::general;
+        else if (name == "bunny") in.mesh = read_mesh(TERRAIN_TEST_DATA "/bunny.off"), in.kind = SurfaceKind::general;
+        else if (name == "terrain") in.mesh = read_mesh(terrain_path), in.kind = SurfaceKind::terrain;
+        else {
+            std::fprintf(stderr, "unknown mesh %s\n", name.c_str());
+            return 2;
+        }
         for (const std::string& rs : split(ratios)) {
             const double ratio = std::strtod(rs.c_str(), nullptr);
-            const size_t target = std::max<size_t>(4, size_t(double(in.mesh.face_count()) * ratio / 100 + 0.5) & ~size_t(1));
+            size_t target = size_t(double(in.mesh.face_count()) * ratio / 100 + 0.5);
+            if (in.kind == SurfaceKind::general) target &= ~size_t(1);  // closed: faces go in pairs
             ProgressiveMesh q(in.mesh, in.kind), s(in.mesh, in.kind);
+            auto t0 = Clock::now();
             simplify_qem(q, target);
+            const double qem_s = since(t0);
+            t0 = Clock::now();
             simplify_shortest_edge(s, target);
-            const double qem = pct(in.mesh, q), se = pct(in.mesh, s);
-            const SaRun rnd = run_sa(in, target, "random", base);
+            const double se_s = since(t0);
+            const Measured qm = measure(in, q.current_mesh(), qem_s), sm = measure(in, s.current_mesh(), se_s);
+            AnnealOptions rnd_o = base;
+            rnd_o.watch_error = SaEnergy(q).max_error();  // QEM's sample max, in the annealer's own measure
+            const SaRun rnd = run_sa(in, target, "random", rnd_o);
             const SaRun tuned = run_sa(in, target, "qem", base);
             AnnealOptions u = base;
             u.proposal = AnnealProposal::uniform;
             const SaRun uni = run_sa(in, target, "qem", u);
-            std::printf("| %s | %zu | %g | %.3f | %.3f | %.3f (from %.3f) | %.3f | %.3f | %.2f | %.0f | %.2f |\n", in.name.c_str(),
-                        q.face_count(), ratio, qem, se, rnd.pct, rnd.init_pct, tuned.pct, uni.pct, tuned.pct / qem, tuned.mps,
-                        tuned.acc);
+            char watch[64];
+            if (rnd.watch_seconds < 0) std::snprintf(watch, sizeof watch, "not in %zu moves", rnd.moves);
+            else std::snprintf(watch, sizeof watch, "%.1f", (rnd.init_seconds + rnd.watch_seconds) / qem_s);
+            std::printf("| %s | %zu | %g | %.3f | %.3f | %.3f (%.3f) | %.3f | %.3f | %.2f | %.0f | %.2f | %.1f | %s | %.1f |\n",
+                        in.name.c_str(), q.face_count(), ratio, qm.pct, sm.pct, rnd.m.pct, rnd.init_pct, tuned.m.pct,
+                        uni.m.pct, tuned.m.pct / qm.pct, tuned.mps, qem_s, tuned.seconds + tuned.init_seconds, watch,
+                        (tuned.init_seconds + tuned.best_seconds) / qem_s);
             std::fflush(stdout);
+            if (out_csv) {
+                std::fprintf(out_csv, "%s,%zu,%g,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.0f,%.3f,%.3f\n", in.name.c_str(), q.face_count(),
+                             ratio, qm.pct, sm.pct, rnd.m.pct, rnd.init_pct, tuned.m.pct, uni.m.pct, tuned.mps, qem_s,
+                             tuned.seconds + tuned.init_seconds);
+                std::fflush(out_csv);
+            }
+            if (in.kind == SurfaceKind::terrain) {
+                const double diag = in.mesh.bounds().diagonal() / 100;
+                char row[512];
+                for (const auto& [label, m] : {std::pair<const char*, const Measured*>{"QEM", &qm}, {"shortest edge", &sm},
+                                               {"SA QEM init, tuned", &tuned.m}, {"SA QEM init, uniform", &uni.m}}) {
+                    std::snprintf(row, sizeof row, "| %s | %zu (%g %%) | %.2f | %.2f | %.2f | %.2f | %zu | %zu |", label,
+                                  q.face_count(), ratio, m->pct * diag, m->vmax_posts, m->vmax, m->vrms, m->flipped,
+                                  m->outside);
+                    terrain_rows.push_back(row);
+                }
+            }
         }
     }
-    if (ablation && !inputs.empty()) {
-        const Input& in = inputs.front();
-        const size_t target = std::max<size_t>(4, size_t(double(in.mesh.face_count()) * 0.02 + 0.5) & ~size_t(1));
-        std::printf("\nEnergy ablation on %s at 2 %% (%zu faces), QEM init, tuned proposal; true Hausdorff %% of diagonal\n\n",
-                    in.name.c_str(), target);
-        std::printf("| energy | SA result | start |\n|---|---|---|\n");
-        struct E {
-            const char* name;
-            AnnealEnergy e;
-            double p;
-        };
-        for (const E& e : {E{"plain max (field)", AnnealEnergy::max, 0}, E{"power mean p=2", AnnealEnergy::power_mean, 2},
-                           E{"power mean p=6", AnnealEnergy::power_mean, 6}, E{"power mean p=12", AnnealEnergy::power_mean, 12},
-                           E{"power mean p=24", AnnealEnergy::power_mean, 24}}) {
-            AnnealOptions o = base;
-            o.energy = e.e;
-            if (e.p > 0) o.power = e.p;
-            o.keep_best = true;
-            const SaRun r = run_sa(in, target, "qem", o);
-            std::printf("| %s | %.3f | %.3f |\n", e.name, r.pct, r.init_pct);
-            std::fflush(stdout);
-        }
+    if (!terrain_rows.empty()) {
+        std::printf("\nTerrain (metres): 3D Hausdorff, vertical max at the posts, vertical max with edge crossings, vertical RMS at the posts\n\n");
+        std::printf("| method | triangles | 3D Hausdorff m | vertical max (posts) m | vertical max (crossings) m | vertical RMS m | flipped | posts outside |\n");
+        std::printf("|---|---|---|---|---|---|---|---|\n");
+        for (const std::string& r : terrain_rows) std::printf("%s\n", r.c_str());
     }
+    if (out_csv) std::fclose(out_csv);
     return 0;
 }

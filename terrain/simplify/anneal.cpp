@@ -197,11 +197,9 @@ private:
         return kNone;
     }
 
-    // Local error around v: its tree's forward max and its star's backward maxima.
+    // Local error around v (SaEnergy::node_error).
     double local_error(uint32_t v) const {
-        double e = en_.tree_max(v);
-        for (uint32_t t : pm_.star(v)) e = std::max(e, en_.triangle_max(t));
-        return e;
+        return en_.node_error(v);
     }
 
     double unit() { return std::uniform_real_distribution<double>(0.0, 1.0)(rng_); }
@@ -212,10 +210,10 @@ private:
             // Around the worst sample: its tree, or the corners of its triangle, and their rings.
             const SaEnergy::Worst w = en_.worst();
             near_.clear();
-            if (w.id != kNone) {
-                if (w.forward) near_.push_back(w.id);
-                else if (pm_.is_alive(w.id))
-                    for (uint32_t c : pm_.current_triangle(w.id)) near_.push_back(c);
+            if (w.node != kNone || w.triangle != kNone) {
+                if (w.node != kNone) near_.push_back(w.node);
+                else if (pm_.is_alive(w.triangle))
+                    for (uint32_t c : pm_.current_triangle(w.triangle)) near_.push_back(c);
                 const size_t n0 = near_.size();
                 for (size_t i = 0; i < n0; ++i) {
                     pm_.neighbours(near_[i], ring_);
@@ -239,7 +237,7 @@ private:
 
     // A random directed edge out of a random visible node (border edges only when `border`).
     bool random_edge(bool border, uint32_t a, uint32_t b, std::pair<uint32_t, uint32_t>& e) {
-        for (int i = 0; i < 256; ++i) {
+        for (int i = 0; i < (border ? 256 : 16); ++i) {
             const uint32_t v = random_visible();
             if (v == kNone) return false;
             const auto star = pm_.star(v);
@@ -265,7 +263,9 @@ private:
             return;
         }
         scored_.clear();
-        if (unit() < o_.local_share) {
+        // Border splits pair with border collapses, which a random edge almost never is: those
+        // always look in the split's two-ring.
+        if (border || unit() < o_.local_share) {
             // Local: every directed edge out of the split's two-ring.
             near_.assign({a, b});
             for (uint32_t x : {a, b}) {

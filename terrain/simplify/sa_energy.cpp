@@ -89,6 +89,15 @@ SaEnergy::SaEnergy(const ProgressiveMesh& pm, const SaEnergyOptions& options) : 
     for (uint32_t t = 0; t < nt_; ++t)
         for (uint32_t v : m.triangles[t]) pairs.push_back({v, t});
     csr(nv_, pairs, vt_start_, vt_);
+    ocentre_.resize(nt_);
+    oradius_.resize(nt_);
+    for (uint32_t t = 0; t < nt_; ++t) {
+        const Vec3 a = m.positions[m.triangles[t][0]], b = m.positions[m.triangles[t][1]], c = m.positions[m.triangles[t][2]];
+        ocentre_[t] = (a + b + c) * (1.0 / 3);
+        const Vec3 da = a - ocentre_[t], db = b - ocentre_[t], dc = c - ocentre_[t];
+        // a hair larger than the farthest corner, so that rounding never culls a triangle that counts
+        oradius_[t] = std::sqrt(std::max({dot(da, da), dot(db, db), dot(dc, dc)})) * (1 + 1e-12);
+    }
     tt_.assign(nt_, {kNone, kNone, kNone});
     for (uint32_t t = 0; t < nt_; ++t)
         for (int i = 0; i < 3; ++i) {
@@ -102,8 +111,11 @@ SaEnergy::SaEnergy(const ProgressiveMesh& pm, const SaEnergyOptions& options) : 
         }
 
     const int n = o_.backward_level;
+    // Rows in alternating direction: consecutive samples are grid neighbours, so each walk starts
+    // where the previous one ended (see backward_of).
     for (int i = 0; i <= n; ++i)
-        for (int j = 0; i + j <= n; ++j) {
+        for (int jj = 0; i + jj <= n; ++jj) {
+            const int j = i % 2 == 0 ? jj : n - i - jj;
             const int k = n - i - j;
             if (i == n || j == n || k == n) continue;  // corners: original vertices, distance 0
             bary_.push_back({double(k) / n, double(i) / n, double(j) / n});
@@ -113,8 +125,13 @@ SaEnergy::SaEnergy(const ProgressiveMesh& pm, const SaEnergyOptions& options) : 
     leaf_d2_.assign(nv_, 0);
     leaf_arg_.assign(nv_, kNone);
     img_.assign(nt_, {kNone, kNone, kNone});
+    fwd_slots_ = terrain_ ? nt_ : nv_;
+    if (terrain_) {
+        head_.assign(nt_, kNone);
+        next_.assign(nv_, kNone);
+    }
     seg_n_ = 1;
-    while (seg_n_ < size_t(nv_) + nt_) seg_n_ *= 2;
+    while (seg_n_ < size_t(fwd_slots_) + nt_) seg_n_ *= 2;
     seg_max_.assign(2 * seg_n_, 0);
     seg_sum_.assign(2 * seg_n_, 0);
     changed_mark_.assign(nt_, 0);
@@ -139,7 +156,7 @@ void SaEnergy::fill_geo(uint32_t t, TriGeo& g) const {
     g.c = pm_.position(c[2]);
     g.centre = (g.a + g.b + g.c) * (1.0 / 3);
     const Vec3 da = g.a - g.centre, db = g.b - g.centre, dc = g.c - g.centre;
-    g.radius2 = std::max({dot(da, da), dot(db, db), dot(dc, dc)});
+    g.radius = std::sqrt(std::max({dot(da, da), dot(db, db), dot(dc, dc)})) * (1 + 1e-12);
 }
 
 // general: squared 3D distance; terrain: squared vertical distance to the triangle's plane, with
@@ -200,8 +217,12 @@ double SaEnergy::descend(Vec3 s, uint32_t at, double r) const {
     const Mesh& m = pm_.original();
     for (size_t step = 0; at != kNone && step < nt_; ++step) {
         uint32_t next = kNone;
+        const double d = std::sqrt(r);
         for (uint32_t u : tt_[at]) {
             if (u == kNone) continue;
+            const Vec3 e = s - ocentre_[u];
+            const double reach = oradius_[u] + d;
+            if (dot(e, e) >= reach * reach) continue;
             const Triangle& t = m.triangles[u];
             const double d2 = sq_dist(s, m.positions[t[0]], m.positions[t[1]], m.positions[t[2]]);
             if (d2 < r) r = d2, next = u;
@@ -220,11 +241,10 @@ double SaEnergy::descend(Vec3 s, uint32_t at, double r) const {
 // then the triangles around the vertex reached and a descent across their edges (the nearest
 // vertex need not be a corner of the nearest triangle). The vertex walk moves one edge per step
 // for a handful of point distances, which is why it does the long way and triangles the last bit.
-double SaEnergy::walk(Vec3 s, const uint32_t* seeds, int nseeds, uint32_t home) const {
+double SaEnergy::walk(Vec3 s, const uint32_t* seeds, int nseeds, uint32_t home, uint32_t& reached) const {
     const Mesh& m = pm_.original();
     const Triangle& h = m.triangles[home];
     const double dh = sq_dist(s, m.positions[h[0]], m.positions[h[1]], m.positions[h[2]]);
-    if (!(dh > 0)) return dh;
     uint32_t v = seeds[0];
     double dv = INFINITY;
     for (int i = 0; i < nseeds; ++i) {
@@ -243,12 +263,19 @@ double SaEnergy::walk(Vec3 s, const uint32_t* seeds, int nseeds, uint32_t home) 
         if (best == v) break;
         v = best;
     }
+    reached = v;
+    if (!(dh > 0)) return dh;
     double r = std::min(dv, dh);
     uint32_t at = kNone;
+    double d = std::sqrt(r);
     for (uint32_t k = vt_start_[v]; k < vt_start_[v + 1]; ++k) {
-        const Triangle& t = m.triangles[vt_[k]];
+        const uint32_t u = vt_[k];
+        const Vec3 e = s - ocentre_[u];
+        const double reach = oradius_[u] + d;
+        if (dot(e, e) >= reach * reach) continue;  // its bounding sphere is farther than the best
+        const Triangle& t = m.triangles[u];
         const double d2 = sq_dist(s, m.positions[t[0]], m.positions[t[1]], m.positions[t[2]]);
-        if (d2 < r) r = d2, at = vt_[k];
+        if (d2 < r) r = d2, at = u, d = std::sqrt(r);
     }
     return at == kNone ? r : descend(s, at, r);
 }
@@ -262,9 +289,11 @@ void SaEnergy::backward_of(uint32_t t, double& max2, double& sum) const {
     const Triangle& h = pm_.original().triangles[t];
     const uint32_t seeds[6] = {pm_.node(c[0]).position_leaf, pm_.node(c[1]).position_leaf,
                                pm_.node(c[2]).position_leaf, h[0], h[1], h[2]};
+    uint32_t reached = kNone;
     for (const auto& w : bary_) {
         const Vec3 s = a * w[0] + b * w[1] + d * w[2];
-        const double d2 = walk(s, seeds, 6, t);
+        // the first sample starts from the nearest corner, each next one where the previous ended
+        const double d2 = reached == kNone ? walk(s, seeds, 6, t, reached) : walk(s, &reached, 1, t, reached);
         max2 = std::max(max2, d2);
         sum += to_term(d2);
     }
@@ -286,17 +315,32 @@ void SaEnergy::recompute_all() {
         img_[t] = {pm_.node(c[0]).position_leaf, pm_.node(c[1]).position_leaf, pm_.node(c[2]).position_leaf};
         double mx, sm;
         backward_of(t, mx, sm);
-        seg_max_[seg_n_ + nv_ + t] = mx;
-        seg_sum_[seg_n_ + nv_ + t] = sm;
+        seg_max_[seg_n_ + fwd_slots_ + t] = mx;
+        seg_sum_[seg_n_ + fwd_slots_ + t] = sm;
     }
     if (++epoch_ == 0) {
         std::fill(changed_mark_.begin(), changed_mark_.end(), 0);
         epoch_ = 1;
     }
-    // Every visible node in full; nothing is marked changed, and no leaf has a valid argument yet.
-    std::vector<uint32_t> all(pm_.visible_nodes().begin(), pm_.visible_nodes().end());
-    std::sort(all.begin(), all.end());
-    update_nodes(all, {});
+    if (terrain_) {
+        std::fill(head_.begin(), head_.end(), kNone);
+        std::fill(next_.begin(), next_.end(), kNone);
+        // Posts in increasing id order, each pushed to the front of its bucket.
+        for (uint32_t l = 0; l < nv_; ++l) {
+            const uint32_t t = locate(l);
+            leaf_arg_[l] = t;
+            if (t == kNone) continue;
+            next_[l] = head_[t];
+            head_[t] = l;
+        }
+        for (uint32_t t = 0; t < nt_; ++t)
+            if (pm_.is_alive(t)) bucket_slot(t);
+    } else {
+        // Every visible node in full; nothing is marked changed, and no leaf has a valid argument yet.
+        std::vector<uint32_t> all(pm_.visible_nodes().begin(), pm_.visible_nodes().end());
+        std::sort(all.begin(), all.end());
+        update_nodes(all, {});
+    }
     for (size_t i = seg_n_ - 1; i >= 1; --i) {
         seg_max_[i] = std::max(seg_max_[2 * i], seg_max_[2 * i + 1]);
         seg_sum_[i] = seg_sum_[2 * i] + seg_sum_[2 * i + 1];
@@ -317,6 +361,7 @@ void SaEnergy::update_nodes(const std::vector<uint32_t>& full, const std::vector
         for (uint32_t w : list) {
             const auto star = pm_.star(w);
             geo_.resize(star.size());
+            ctr2_.resize(star.size());
             geo_id_.assign(star.begin(), star.end());
             cgeo_.clear();
             cgeo_id_.clear();
@@ -353,9 +398,9 @@ void SaEnergy::update_nodes(const std::vector<uint32_t>& full, const std::vector
                     for (size_t i = 0; i < cgeo_.size(); ++i) {
                         const TriGeo& g = cgeo_[i];
                         const Vec3 e = p - g.centre;
-                        const double r = std::sqrt(g.radius2) + d;
+                        const double r = g.radius + d;
                         if (dot(e, e) > r * r) continue;
-                        double inside;
+                        double inside = 0;
                         const double v = leaf_value(p, g, inside);
                         if (v < d2) d2 = v, arg = cgeo_id_[i];
                     }
@@ -369,18 +414,32 @@ void SaEnergy::update_nodes(const std::vector<uint32_t>& full, const std::vector
                         d2 = 0;
                         arg = kNone;
                         for (size_t i = 0; i < geo_.size(); ++i) {
-                            double inside;
+                            double inside = 0;
                             const double v = leaf_value(p, geo_[i], inside);
                             if (inside > best_in) best_in = inside, d2 = v, arg = geo_id_[i];
                             if (inside >= 0) break;
                         }
                         if (arg == kNone) d2 = 0;
                     } else {
-                        d2 = INFINITY;
+                        // The triangle with the nearest centre first; then only the triangles
+                        // whose bounding sphere comes closer than the best so far.
+                        size_t first = 0;
+                        double e_first = INFINITY;
                         for (size_t i = 0; i < geo_.size(); ++i) {
-                            double inside;
+                            const Vec3 e = p - geo_[i].centre;
+                            ctr2_[i] = dot(e, e);
+                            if (ctr2_[i] < e_first) e_first = ctr2_[i], first = i;
+                        }
+                        double inside = 0;
+                        d2 = leaf_value(p, geo_[first], inside);
+                        arg = geo_id_[first];
+                        double d = std::sqrt(d2);
+                        for (size_t i = 0; i < geo_.size(); ++i) {
+                            if (i == first) continue;
+                            const double r = geo_[i].radius + d;
+                            if (ctr2_[i] > r * r) continue;
                             const double v = leaf_value(p, geo_[i], inside);
-                            if (v < d2) d2 = v, arg = geo_id_[i];
+                            if (v < d2) d2 = v, arg = geo_id_[i], d = std::sqrt(d2);
                         }
                     }
                 }
@@ -411,6 +470,7 @@ void SaEnergy::update(const uint32_t* full, size_t nfull, const uint32_t* remove
     std::sort(cand_.begin(), cand_.end());
     cand_.erase(std::unique(cand_.begin(), cand_.end()), cand_.end());
     nodes_partial_.clear();
+    changed_.clear();
     for (uint32_t t : cand_) {
         std::array<uint32_t, 3> now{kNone, kNone, kNone};
         const bool alive = pm_.is_alive(t);
@@ -420,6 +480,7 @@ void SaEnergy::update(const uint32_t* full, size_t nfull, const uint32_t* remove
         }
         if (now == img_[t]) continue;
         changed_mark_[t] = epoch_;
+        changed_.push_back(t);
         if (recording_) log_.push_back({Kind::img, t, 0, 0, img_[t]});
         for (uint32_t l : img_[t])
             if (l != kNone) nodes_partial_.push_back(pm_.representative(l));
@@ -428,7 +489,11 @@ void SaEnergy::update(const uint32_t* full, size_t nfull, const uint32_t* remove
             for (uint32_t c : pm_.current_triangle(t)) nodes_partial_.push_back(c);
         double mx, sm;
         backward_of(t, mx, sm);
-        set_slot(nv_ + t, mx, sm);
+        set_slot(fwd_slots_ + t, mx, sm);
+    }
+    if (terrain_) {
+        update_buckets();
+        return;
     }
     std::sort(nodes_partial_.begin(), nodes_partial_.end());
     nodes_partial_.erase(std::unique(nodes_partial_.begin(), nodes_partial_.end()), nodes_partial_.end());
@@ -445,6 +510,100 @@ void SaEnergy::update(const uint32_t* full, size_t nfull, const uint32_t* remove
         if (owner == kNone || pm_.node(owner).position_leaf != l) set_slot(l, 0, 0);
     }
     update_nodes(nodes_full_, nodes_partial_);
+}
+
+void SaEnergy::set_head(uint32_t t, uint32_t l) {
+    if (head_[t] == l) return;
+    if (recording_) log_.push_back({Kind::head, t, double(head_[t]), 0, {}});
+    head_[t] = l;
+}
+
+void SaEnergy::set_next(uint32_t l, uint32_t n) {
+    if (next_[l] == n) return;
+    if (recording_) log_.push_back({Kind::next, l, double(next_[l]), 0, {}});
+    next_[l] = n;
+}
+
+// A current triangle holding post `leaf` in xy: the star of its representative first, then rings
+// around it (a post can lie in a triangle its own tree does not touch), the least-outside one when
+// rounding leaves it in none. Only for the from-scratch build.
+uint32_t SaEnergy::locate(uint32_t leaf) {
+    const Vec3 p = pm_.original().positions[leaf];
+    uint32_t best = kNone;
+    double best_in = -INFINITY;
+    leaves_.assign(1, pm_.representative(leaf));  // the nodes of the current ring
+    std::vector<uint32_t> seen = leaves_, ring;
+    for (int depth = 0; depth < 64 && !leaves_.empty(); ++depth) {
+        std::vector<uint32_t> next_ring;
+        for (uint32_t v : leaves_) {
+            for (uint32_t t : pm_.star(v)) {
+                TriGeo g;
+                fill_geo(t, g);
+                double inside = 0;
+                leaf_value(p, g, inside);
+                if (inside > best_in) best_in = inside, best = t;
+            }
+            pm_.neighbours(v, ring);
+            for (uint32_t w : ring)
+                if (std::find(seen.begin(), seen.end(), w) == seen.end()) seen.push_back(w), next_ring.push_back(w);
+        }
+        if (best_in >= 0) break;
+        leaves_ = std::move(next_ring);
+    }
+    return best;
+}
+
+void SaEnergy::bucket_slot(uint32_t t) {
+    TriGeo g;
+    fill_geo(t, g);
+    const Mesh& m = pm_.original();
+    double mx = 0, sm = 0;
+    for (uint32_t l = head_[t]; l != kNone; l = next_[l]) {
+        double inside = 0;
+        const double d2 = leaf_value(m.positions[l], g, inside);
+        set_leaf(l, d2, t);
+        mx = std::max(mx, d2);
+        sm += to_term(d2);
+    }
+    set_slot(t, mx, sm);
+}
+
+// The changed triangles before the operation covered the same polygon as the changed (alive)
+// triangles after it: their posts go to whichever of the new ones holds them.
+void SaEnergy::update_buckets() {
+    moved_.clear();
+    for (uint32_t t : changed_) {
+        for (uint32_t l = head_[t]; l != kNone; l = next_[l]) moved_.push_back(l);
+        set_head(t, kNone);
+    }
+    cgeo_.clear();
+    cgeo_id_.clear();
+    for (uint32_t t : changed_)
+        if (pm_.is_alive(t)) {
+            TriGeo g;
+            fill_geo(t, g);
+            cgeo_.push_back(g);
+            cgeo_id_.push_back(t);
+        }
+    const Mesh& m = pm_.original();
+    for (uint32_t l : moved_) {
+        uint32_t best = kNone;
+        double best_in = -INFINITY;
+        for (size_t i = 0; i < cgeo_.size(); ++i) {
+            double inside = 0;
+            leaf_value(m.positions[l], cgeo_[i], inside);
+            if (inside > best_in) best_in = inside, best = cgeo_id_[i];
+            if (inside >= 0) break;
+        }
+        if (best == kNone) continue;  // cannot happen: an operation never leaves no triangle
+        set_next(l, head_[best]);
+        set_head(best, l);
+    }
+    visited_ += moved_.size();
+    for (uint32_t t : changed_) {
+        if (pm_.is_alive(t)) bucket_slot(t);
+        else set_slot(t, 0, 0);
+    }
 }
 
 void SaEnergy::after_expand(uint32_t p) {
@@ -476,6 +635,12 @@ void SaEnergy::rollback() {
             case Kind::img:
                 img_[it->index] = it->img;
                 break;
+            case Kind::head:
+                head_[it->index] = uint32_t(it->v0);
+                break;
+            case Kind::next:
+                next_[it->index] = uint32_t(it->v0);
+                break;
         }
     }
     log_.clear();
@@ -490,13 +655,13 @@ double SaEnergy::max_error() const { return std::sqrt(seg_max_[1]); }
 
 double SaEnergy::forward_max() const {
     double m = 0;
-    for (uint32_t v : pm_.visible_nodes()) m = std::max(m, seg_max_[seg_n_ + pm_.node(v).position_leaf]);
+    for (uint32_t i = 0; i < fwd_slots_; ++i) m = std::max(m, seg_max_[seg_n_ + i]);
     return std::sqrt(m);
 }
 
 double SaEnergy::backward_max() const {
     double m = 0;
-    for (uint32_t t = 0; t < nt_; ++t) m = std::max(m, seg_max_[seg_n_ + nv_ + t]);
+    for (uint32_t t = 0; t < nt_; ++t) m = std::max(m, seg_max_[seg_n_ + fwd_slots_ + t]);
     return std::sqrt(m);
 }
 
@@ -506,18 +671,23 @@ SaEnergy::Worst SaEnergy::worst() const {
     const uint32_t slot = uint32_t(i - seg_n_);
     Worst w;
     w.value = std::sqrt(seg_max_[i]);
-    if (slot < nv_) {
-        w.forward = true;
-        w.id = pm_.representative(slot);
-    } else {
-        w.forward = false;
-        w.id = slot - nv_;
-    }
+    if (slot >= fwd_slots_) w.triangle = slot - fwd_slots_;
+    else if (terrain_) w.triangle = slot;
+    else w.node = pm_.representative(slot);
     return w;
 }
 
 double SaEnergy::leaf_distance(uint32_t leaf) const { return std::sqrt(leaf_d2_[leaf]); }
-double SaEnergy::tree_max(uint32_t v) const { return std::sqrt(seg_max_[seg_n_ + pm_.node(v).position_leaf]); }
-double SaEnergy::triangle_max(uint32_t t) const { return std::sqrt(seg_max_[seg_n_ + nv_ + t]); }
+
+double SaEnergy::node_error(uint32_t v) const {
+    double e = terrain_ ? 0 : seg_max_[seg_n_ + pm_.node(v).position_leaf];
+    for (uint32_t t : pm_.star(v)) {
+        e = std::max(e, seg_max_[seg_n_ + fwd_slots_ + t]);
+        if (terrain_) e = std::max(e, seg_max_[seg_n_ + t]);
+    }
+    return std::sqrt(e);
+}
+
+double SaEnergy::triangle_max(uint32_t t) const { return std::sqrt(seg_max_[seg_n_ + fwd_slots_ + t]); }
 
 }  // namespace terrain

@@ -3,13 +3,16 @@
 // IV.B, eq. 8: both meshes are compared with M0, from representative samples), kept up to date by
 // work proportional to the triangles an operation touches, not to the mesh.
 //
-// Forward (original -> current): every original vertex l is measured against the star of its
-// visible ancestor rep(l) (the paper: the leaves of a collapse tree lie in the star of its root),
-// general meshes by 3D point-triangle distance, terrain by the vertical distance to the star
-// triangle that holds l in xy (the least-outside one when none does). Each leaf keeps its value
-// and the triangle that attains it; after an operation only the trees whose star changed are
-// visited, and a leaf whose attaining triangle is unchanged is tested only against the changed
-// triangles (bounding-sphere culled): min over the new star = min(old value, changed ones).
+// Forward (original -> current), general meshes: every original vertex l is measured against the
+// star of its visible ancestor rep(l) (the paper: the leaves of a collapse tree lie in the star of
+// its root) by 3D point-triangle distance. Each leaf keeps its value and the triangle that attains
+// it; after an operation only the trees whose star changed are visited, and a leaf whose attaining
+// triangle is unchanged is tested only against the changed triangles (bounding-sphere culled):
+// min over the new star = min(old value, changed ones).
+// Terrain: every original post is kept in the bucket of the current triangle that holds it in xy,
+// and measured by its vertical distance to that triangle (the vertical error at the posts). An
+// operation re-triangulates a polygon of the TIN, so the posts of the changed triangles are
+// exactly the posts the new triangles hold: only those are relocated and measured again.
 // Backward (current -> original): each current triangle carries a fixed barycentric grid of
 // samples (level n: the (n+1)(n+2)/2 grid points minus the three corners, which are original
 // vertices); a sample's distance is the smaller of its distance to the original triangle whose
@@ -17,9 +20,10 @@
 // edge-adjacent original triangles (see walk()). No global spatial query per move. Both directions are upper bounds of the true
 // distances, so the search can never profit from an underestimate.
 //
-// Aggregation: one slot per original vertex (the forward values of the tree whose root carries
-// that vertex's position: visible roots carry distinct ones) and one per original triangle (the
-// backward values of its current image), each (max, sum of (d / diagonal)^p), in a fixed-shape
+// Aggregation: forward slots (general: one per original vertex, the values of the tree whose root
+// carries that vertex's position, visible roots carry distinct ones; terrain: one per original
+// triangle, its bucket) and one backward slot per original triangle (the samples of its current
+// image), each (max, sum of (d / diagonal)^p), in a fixed-shape
 // segment tree: the global max and sum update in O(log n) and are bit-identical to a from-scratch
 // build of the same values. Every value changed since begin() is logged, so a rejected move is
 // undone by rollback() without recomputing anything.
@@ -61,15 +65,17 @@ public:
     double max_error() const;  // max over both directions (distance units)
     double forward_max() const;
     double backward_max() const;
-    // Where the max is: forward -> an original vertex id; backward -> an alive original triangle id.
+    // Where the max is: a visible node (general forward: its tree) or an alive triangle (backward;
+    // terrain forward: its bucket).
     struct Worst {
-        bool forward = true;
-        uint32_t id = kNone;
+        uint32_t node = kNone, triangle = kNone;
         double value = 0;
     };
     Worst worst() const;
     double leaf_distance(uint32_t leaf) const;            // forward value of an original vertex
-    double tree_max(uint32_t visible_node) const;          // max forward value of the node's tree
+    // Max over the forward values of the node's tree (general) or its star's buckets (terrain), and
+    // the backward values of its star.
+    double node_error(uint32_t visible_node) const;
     double triangle_max(uint32_t alive_triangle) const;    // max backward value of its samples
     size_t forward_samples() const { return leaf_d2_.size(); }
     size_t backward_samples_per_triangle() const { return bary_.size(); }
@@ -79,9 +85,9 @@ private:
     struct TriGeo {
         Vec3 a, b, c;
         Vec3 centre;
-        double radius2;
+        double radius;  // bounding sphere around the centroid
     };
-    enum class Kind : uint8_t { leaf, slot, img };
+    enum class Kind : uint8_t { leaf, slot, img, head, next };
     struct LogEntry {
         Kind kind;
         uint32_t index;
@@ -97,22 +103,32 @@ private:
     void set_slot(uint32_t slot, double max2, double sum);
     void set_leaf(uint32_t l, double d2, uint32_t a);
     void backward_of(uint32_t t, double& max2, double& sum) const;
-    double walk(Vec3 s, const uint32_t* seeds, int nseeds, uint32_t home) const;  // squared, to the original surface
+    // squared, to the original surface; `reached` = the vertex the walk ended at
+    double walk(Vec3 s, const uint32_t* seeds, int nseeds, uint32_t home, uint32_t& reached) const;
     double descend(Vec3 s, uint32_t at, double r) const;
     void collect_leaves(uint32_t v);
+    void update_buckets();                        // terrain: relocate the posts of changed_
+    void bucket_slot(uint32_t t);                 // terrain: forward slot of triangle t from its bucket
+    uint32_t locate(uint32_t leaf);               // terrain: a current triangle holding the post in xy
+    void set_head(uint32_t t, uint32_t l);
+    void set_next(uint32_t l, uint32_t n);
 
     const ProgressiveMesh& pm_;
     SaEnergyOptions o_;
     bool terrain_ = false;
     uint32_t nv_ = 0, nt_ = 0;
+    uint32_t fwd_slots_ = 0;  // forward slots: nv (general) or nt (terrain); backward slots follow
     double scale2_ = 1, half_p_ = 6;
     int int_half_p_ = 6;  // half_p_ when it is a small integer, else -1
     // original graph
     std::vector<uint32_t> vv_start_, vv_, vt_start_, vt_;
     std::vector<std::array<uint32_t, 3>> tt_;  // triangle across each edge (kNone on a border)
+    std::vector<Vec3> ocentre_;                // original triangles' centroids and bounding radii
+    std::vector<double> oradius_;
     // per leaf
     std::vector<double> leaf_d2_;
-    std::vector<uint32_t> leaf_arg_;
+    std::vector<uint32_t> leaf_arg_;  // attaining triangle (general), holding triangle (terrain)
+    std::vector<uint32_t> head_, next_;  // terrain buckets: first post per triangle, next post per post
     // per original triangle: position leaves of its current image (kNone: dead)
     std::vector<std::array<uint32_t, 3>> img_;
     // segment tree over slots [0, nv) forward, [nv, nv + nt) backward
@@ -126,8 +142,9 @@ private:
     std::vector<uint32_t> changed_mark_;  // per triangle: epoch when found changed
     std::vector<uint32_t> node_mark_;
     uint32_t epoch_ = 0;
-    std::vector<uint32_t> changed_, leaves_, stack_, cand_, nodes_full_, nodes_partial_;
+    std::vector<uint32_t> changed_, moved_, leaves_, stack_, cand_, nodes_full_, nodes_partial_;
     std::vector<TriGeo> geo_, cgeo_;
+    std::vector<double> ctr2_;
     std::vector<uint32_t> geo_id_, cgeo_id_;
     size_t visited_ = 0;
 };
