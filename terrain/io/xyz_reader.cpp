@@ -1,6 +1,7 @@
 // XYZ / CSV / PTS text point clouds: one point per line, "x y z [more columns]", separated by
 // whitespace, commas or semicolons. An optional non-numeric header line, '#' comments and blank
 // lines are skipped; a Leica PTS count line (a single integer first) is skipped too.
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -90,7 +91,7 @@ SourcePoints read_xyz(const std::string& path) {
 
     // Blocks of 1 MiB; a line split by a block boundary is carried into the next block.
     constexpr size_t kBlock = 1 << 20;
-    std::vector<char> buf(kBlock);
+    std::vector<char> buf(std::min<size_t>(kBlock, size + 1));  // a small file needs no 1 MiB buffer
     std::string carry;
     while (f) {
         f.read(buf.data(), static_cast<std::streamsize>(buf.size()));

@@ -261,7 +261,7 @@ Mesh read_ply(const std::string& path) {
             for (const PlyProperty& prop : e.props) {
                 if (prop.is_list) {
                     const double k = read_value(prop.count_type);
-                    if (k < 0 || k > 1000) throw fail(path, "bad PLY list length");
+                    if (!(k >= 0 && k <= 1000)) throw fail(path, "bad PLY list length");  // NaN too
                     poly.resize(size_t(k));
                     const bool indices = is_face && (prop.name == "vertex_indices" || prop.name == "vertex_index");
                     for (auto& v : poly) {

@@ -206,6 +206,9 @@ void ProgressiveMesh::build_grid() {
     grid_x0_ = x0;
     grid_y0_ = y0;
     grid_inv_ = 1.0 / cell;
+    // Spans near the double range (w * h overflows) defeat the estimate and would give a
+    // 4096 x 4096 grid for a handful of vertices: use one cell (region queries stay correct).
+    if (!std::isfinite(w * h)) grid_inv_ = 0;
     grid_nx_ = uint32_t(std::min(4096.0, std::floor(w * grid_inv_))) + 1;
     grid_ny_ = uint32_t(std::min(4096.0, std::floor(h * grid_inv_))) + 1;
     cell_off_.assign(size_t(grid_nx_) * grid_ny_ + 1, 0);
