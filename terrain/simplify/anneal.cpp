@@ -75,8 +75,16 @@ public:
             const size_t added = pm_.face_count() - f0;
             const uint32_t a = pm_.node(p).child[0], b = pm_.node(p).child[1];
             pick_collapses(kind, added == 1, a, b);
+            // When the collapse takes a child of p, p's children belong to the new node and the undo
+            // re-makes p's collapse as a new node (close()), whose check must pass; the state it
+            // will be made in is this one, so ask now (once).
+            int closable = -1;
             for (const auto& [from, to] : edges_) {
                 if (!revivable(from, to)) continue;
+                if (from == a || from == b || to == a || to == b) {
+                    if (closable < 0) closable = pm_.why_not_collapse(a, b).empty() ? 1 : 0;
+                    if (!closable) continue;
+                }
                 const uint32_t q = pm_.collapse(from, to);
                 if (q == kNone) continue;
                 if (pm_.face_count() != f0) {
@@ -93,18 +101,32 @@ public:
         return false;
     }
 
-    // Rejected move: the mesh goes back (same cut) and the energy restores its logged values.
-    void reject(const Move& mv) {
-        undo_mesh(mv);
+    // Rejected move: the mesh goes back (same cut) and the energy restores its logged values. Rarely
+    // the split cannot be closed again once q is expanded (the expansion of q may restore p's side
+    // triangles in the other valid configuration, paper fig. 3, where p's collapse would flip a
+    // triangle): then q is collapsed again (legal: the very state it was made in) and the move is
+    // kept. Returns false in that case.
+    bool reject(const Move& mv) {
+        const uint32_t q = resolve(mv.q);
+        if (!pm_.expand(q)) throw std::logic_error("anneal: cannot undo a collapse: " + pm_.why_not_expand(q));
+        if (try_close(resolve(mv.p)) == kNone) {
+            if (!pm_.recollapse(q)) throw std::logic_error("anneal: cannot redo a collapse: " + pm_.why_not_recollapse(q));
+            en_.commit();
+            return false;
+        }
         en_.rollback();
+        return true;
     }
     void accept() { en_.commit(); }
 
     // Undo of an accepted move (roll back to the best state); the energy is rebuilt by the caller.
-    void undo_mesh(const Move& mv) {
+    // False (the move stays) when it cannot be undone (see reject).
+    bool undo_mesh(const Move& mv) {
         const uint32_t q = resolve(mv.q);
-        if (!pm_.expand(q)) throw std::logic_error("anneal: cannot undo a collapse: " + pm_.why_not_expand(q));
-        close(resolve(mv.p));
+        if (!pm_.expand(q)) return false;
+        if (try_close(resolve(mv.p)) != kNone) return true;
+        if (!pm_.recollapse(q)) throw std::logic_error("anneal: cannot redo a collapse: " + pm_.why_not_recollapse(q));
+        return false;
     }
 
     std::mt19937_64& rng() { return rng_; }
@@ -120,11 +142,19 @@ private:
     // child was collapsed elsewhere in the meantime (and expanded again) it belongs to that node, so
     // the same collapse is made as a new node with the same geometry and cut, and p is aliased to it.
     uint32_t close(uint32_t p) {
+        const uint32_t p2 = try_close(p);
+        if (p2 == kNone)
+            throw std::logic_error("anneal: cannot undo an expansion: " + pm_.why_not_recollapse(p));
+        return p2;
+    }
+    uint32_t try_close(uint32_t p) {
         if (pm_.recollapse(p)) return p;
         // The children may stand under other ids themselves (closed the same way by a later undo).
-        const uint32_t a = resolve(pm_.node(p).child[0]), b = resolve(pm_.node(p).child[1]);
+        // (A visible child is itself, whatever an old alias of its id says.)
+        auto now = [&](uint32_t c) { return pm_.is_visible(c) ? c : resolve(c); };
+        const uint32_t a = now(pm_.node(p).child[0]), b = now(pm_.node(p).child[1]);
         const uint32_t p2 = pm_.collapse(a, b);
-        if (p2 == kNone) throw std::logic_error("anneal: cannot undo an expansion: " + pm_.why_not_collapse(a, b));
+        if (p2 == kNone) return kNone;
         alias_[p] = p2;
         return p2;
     }
@@ -333,7 +363,7 @@ AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& 
         for (size_t i = 0; i < o.calibration_moves; ++i) {
             if (!an.propose(mv, AnnealProposal::uniform)) continue;
             const double d = an.energy() - e;
-            an.reject(mv);
+            if (!an.reject(mv)) e = an.energy();  // kept (see reject)
             if (d > 0) up.push_back(d);
         }
         double typical = 1e-6 * r.diagonal;
@@ -383,11 +413,9 @@ AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& 
         const double de = e_new - e;
         bool accept = de <= 0;
         if (!accept && temperature > 0) accept = unit(an.rng()) < std::exp(-de / temperature);
-        if (!accept) {
-            an.reject(mv);
-            continue;
-        }
-        an.accept();
+        if (!accept && an.reject(mv)) continue;
+        if (accept) an.accept();
+        else ++r.forced;
         ++r.accepted;
         e = e_new;
         const double m = an.field_max();
@@ -405,7 +433,7 @@ AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& 
     auto roll_back_to = [&](size_t len) {
         if (log.size() <= len) return;
         while (log.size() > len) {
-            an.undo_mesh(log.back());
+            if (!an.undo_mesh(log.back())) break;  // rare: keep the state reached so far
             log.pop_back();
             ++r.rolled_back;
         }

@@ -88,6 +88,7 @@ struct AnnealResult {
     double diagonal = 0;
     bool reverted = false;     // the guard undid every move
     size_t rolled_back = 0;    // accepted moves undone to return to the best state
+    size_t forced = 0;         // rejected moves kept because their split could not be closed again (rare)
     double seconds = 0;        // annealing loop (energy construction and measurer excluded)
     double setup_seconds = 0;  // energy construction and calibration
     double best_seconds = 0;   // into the loop when the best state (the one kept) was met
