@@ -13,8 +13,8 @@ mkdir -p "$out"
 # Blanca Peak (37.5775 N, 105.4856 W) is post (618, 507) of the 3-arc-second grid; 256 posts around it.
 gdal_translate -q -srcwin 362 251 513 513 -of GTiff "$root/tests/data/trinidad.nc" "$out/blanca513.tif"
 "$build/service/terrain-lod" triangulate "$out/blanca513.tif" --crs EPSG:4326 --z-units ft --out "$out/blanca513.ply" > /dev/null
-nice -n 10 "$build/bench/bench_anneal" --meshes cow,bunny --ratios 1,2,5,10 --moves "$moves" --csv "$out/general.csv" > "$out/general.md" &
-nice -n 10 "$build/bench/bench_anneal" --meshes terrain --terrain "$out/blanca513.ply" --ratios 1,2,5,10 --moves "${terrain_moves:-$moves}" --csv "$out/terrain.csv" > "$out/terrain.md" &
+nice -n 10 "$build/bench/bench_anneal" --meshes cow,bunny --ratios ${ratios:-1,2,5,10} --moves "$moves" --csv "$out/general.csv" > "$out/general.md" &
+nice -n 10 "$build/bench/bench_anneal" --meshes terrain --terrain "$out/blanca513.ply" --ratios ${ratios:-1,2,5,10} --moves "${terrain_moves:-$moves}" --csv "$out/terrain.csv" > "$out/terrain.md" &
 wait
 { cat "$out/general.csv"; tail -n +2 "$out/terrain.csv"; } > "$out/all.csv"
 python3 "$root/bench/anneal_plot.py" "$out/all.csv" "$root/docs/anneal-hausdorff.svg"

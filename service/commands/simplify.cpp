@@ -152,6 +152,8 @@ static int run_simplify(const std::vector<std::string>& argv) {
                          {"acceptance_rate", ar.acceptance_rate},
                          {"failed_proposals", ar.failed_proposals},
                          {"rolled_back", ar.rolled_back},
+                         {"forced", ar.forced},
+                         {"best_seconds", ar.best_seconds},
                          {"reverted", ar.reverted},
                          {"initial_temperature", ar.initial_temperature},
                          {"initial_energy", ar.initial_energy},

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <memory>
 #include <cmath>
 #include <random>
 #include <stdexcept>
@@ -95,8 +96,26 @@ public:
                 mv = {p, q, from, to};
                 return true;
             }
-            close(p);
-            en_.rollback();
+            if (try_close(p) != kNone) {
+                en_.rollback();
+                continue;
+            }
+            // Rare: p cannot be closed again (see reject). Any legal collapse of the right kind
+            // restores the size; the move is then evaluated like any other.
+            std::pair<uint32_t, uint32_t> e;
+            for (int k = 0; k < 4096; ++k) {
+                if (!random_edge(added == 1, a, b, e) || !revivable(e.first, e.second)) continue;
+                const uint32_t q = pm_.collapse(e.first, e.second);
+                if (q == kNone) continue;
+                if (pm_.face_count() != f0) {
+                    if (!pm_.expand(q)) throw std::logic_error("anneal: cannot undo a collapse: " + pm_.why_not_expand(q));
+                    continue;
+                }
+                en_.after_collapse(q);
+                mv = {p, q, e.first, e.second};
+                return true;
+            }
+            throw std::logic_error("anneal: cannot undo an expansion and no collapse restores the size");
         }
         return false;
     }
@@ -343,7 +362,12 @@ AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& 
     r.faces = pm.face_count();
     r.diagonal = bbox_diagonal(pm.original());
     const auto t_setup = Clock::now();
-    if (o.guard_true_hausdorff) r.initial_hausdorff = hausdorff(pm.original(), pm.current_mesh()).hausdorff;
+    // The guard restores this copy (the move log cannot always be undone to the end: see reject).
+    std::unique_ptr<ProgressiveMesh> start;
+    if (o.guard_true_hausdorff) {
+        r.initial_hausdorff = hausdorff(pm.original(), pm.current_mesh()).hausdorff;
+        if (o.keep_best) start = std::make_unique<ProgressiveMesh>(pm);
+    }
 
     Annealer an(pm, energy, o);
     double e = an.energy();
@@ -443,7 +467,10 @@ AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& 
     if (o.guard_true_hausdorff) {
         r.final_hausdorff = hausdorff(pm.original(), pm.current_mesh()).hausdorff;
         if (r.final_hausdorff > r.initial_hausdorff && o.keep_best) {
-            roll_back_to(0);
+            pm = *start;
+            energy.recompute_all();
+            r.rolled_back += log.size();
+            log.clear();
             r.reverted = true;
             r.final_hausdorff = r.initial_hausdorff;
         }
