@@ -105,7 +105,7 @@ PY
     s=$(wait_job "$bjob"); echo "$s" >>"$work/builds"
     curl -s -X DELETE "$base/v1/terrains/$btid" >/dev/null
   done
-) &
+) 2>/dev/null &
 builder=$!
 
 # Resident memory every 5 s.
