@@ -134,7 +134,13 @@ async function flyToBox(box, pitchDegrees = -50) {
   const rect = boundsRectangle(box);
   let center = Cesium.Rectangle.center(rect);
   // The terrain's height there (the camera would start inside a mountain otherwise).
-  [center] = await Cesium.sampleTerrainMostDetailed(viewer.terrainProvider, [center]).catch(() => [center]);
+  try {
+    [center] = await Cesium.sampleTerrainMostDetailed(viewer.terrainProvider, [center], true);
+  } catch (e) {
+    state.errors.push(`no terrain height at the view centre: ${e.message || e}`);
+    status(state.errors[state.errors.length - 1], true);
+    center.height = 0;
+  }
   const diag = Cesium.Cartesian3.distance(
     Cesium.Cartesian3.fromRadians(rect.west, rect.south), Cesium.Cartesian3.fromRadians(rect.east, rect.north));
   viewer.camera.lookAt(Cesium.Cartographic.toCartesian(center),

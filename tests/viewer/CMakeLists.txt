@@ -18,8 +18,10 @@ add_test(NAME viewer.browser
          COMMAND ${TERRAIN_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_test.mjs
                  --server $<TARGET_FILE:terrain-lod> --viewer ${PROJECT_SOURCE_DIR}/viewer
                  --samples ${PROJECT_SOURCE_DIR}/samples --out ${CMAKE_CURRENT_BINARY_DIR}/artifacts --slow ${viewer_slow})
-# Chromium with SwiftShader takes both cores while it draws: run it alone.
-set_tests_properties(viewer.browser PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+# Chromium with SwiftShader takes both cores while it draws: run it alone. The test stops itself
+# (and its server) at 280 s x slow, under this limit.
+math(EXPR viewer_timeout "300 * ${viewer_slow} + 60")
+set_tests_properties(viewer.browser PROPERTIES TIMEOUT ${viewer_timeout} RUN_SERIAL TRUE)
 
 add_test(NAME viewer.walkthrough
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/walkthrough_test.sh $<TARGET_FILE:terrain-lod> ${PROJECT_SOURCE_DIR}/samples)

@@ -100,7 +100,7 @@ const work = fs.mkdtempSync(path.join(os.tmpdir(), 'terrain-viewer-'));
 const serverLog = fs.openSync(path.join(outDir, 'server.log'), 'w');
 const server = spawn(serverBin, ['serve', '--data', path.join(work, 'data'), '--port', '0', '--viewer', viewerDir,
   '--idle-timeout', '2'], { stdio: ['ignore', 'pipe', serverLog] });
-let browserContext;
+let browserContext, page;
 const serverExit = new Promise((resolve) => server.on('exit', (code, signal) => resolve(signal || code)));
 async function cleanup() {
   if (browserContext) await browserContext.close().catch(() => {});
@@ -109,7 +109,19 @@ async function cleanup() {
   fs.rmSync(work, { recursive: true, force: true });
   return how;
 }
-process.on('uncaughtException', async (e) => { console.error(`FAIL ${e.stack || e}`); await cleanup(); process.exit(1); });
+let aborting = false;
+async function abort(message) {
+  if (aborting) return;  // once: a failure while stopping must not start another stop
+  aborting = true;
+  console.error(`FAIL ${message} (stopping here; artifacts in ${outDir})`);
+  await page?.screenshot({ path: path.join(outDir, 'viewer-failed.png') }).catch(() => {});
+  await cleanup();
+  process.exit(1);
+}
+process.on('uncaughtException', (e) => abort(e.stack || String(e)));
+for (const signal of ['SIGINT', 'SIGTERM']) process.on(signal, () => abort(`stopped by ${signal}`));
+// Under ctest's own timeout (tests/viewer/CMakeLists.txt), so the server is never left behind.
+setTimeout(() => abort('the whole test took over its time limit'), 280000 * slow).unref();
 
 const base = await new Promise((resolve, reject) => {
   let out = '';
@@ -155,7 +167,7 @@ await browserContext.route('**/*', (route) => {
   blocked.push(url);
   return route.abort('blockedbyclient');
 });
-const page = browserContext.pages()[0] || await browserContext.newPage();
+page = browserContext.pages()[0] || await browserContext.newPage();
 const consoleProblems = [];
 const tiles = [];  // every tile response: url, status, when
 let phase = 'before';
@@ -185,23 +197,25 @@ async function waitDrawn(label, frames = 8, ms = 120000) {
   const r = await page.evaluate(({ frames, ms }) => new Promise((resolve) => {
     const tv = window.terrainViewer;
     let run = 0;
-    const errorsAtStart = tv.state.errors.length;
     const timer = setTimeout(() => { off(); resolve({ ok: false, why: 'timeout', stats: tv.updateStats() }); }, ms);
     const off = tv.viewer.scene.postRender.addEventListener(() => {
       const s = tv.updateStats();
-      if (tv.state.errors.length > errorsAtStart) { clearTimeout(timer); off(); return resolve({ ok: false, why: tv.state.errors.join('; '), stats: s }); }
+      if (tv.state.errors.length) { clearTimeout(timer); off(); return resolve({ ok: false, why: tv.state.errors.join('; '), stats: s }); }
       run = s.tilesLoaded && s.rendered > 0 && s.fill === 0 ? run + 1 : 0;
       if (run >= frames) { clearTimeout(timer); off(); resolve({ ok: true, stats: s }); }
     });
   }), { frames, ms: ms * slow });
   lap(`${label}_drawn_s`, t1);
-  check(r.ok, `${label}: tiles drawn (${frames} frames with tilesLoaded)`,
-    `${r.why || ''} ${r.stats.rendered} tiles, levels ${r.stats.levels.map((l) => l.z).join(',')}, ${r.stats.triangles} triangles`);
+  const ok = check(r.ok && r.stats.maxLevel >= 0, `${label}: tiles drawn (${frames} frames with tilesLoaded)`,
+    `${r.why || ''} ${r.stats.rendered} tiles, server levels ${r.stats.levels.map((l) => l.z).join(',')}, ${r.stats.triangles} triangles`);
+  // Nothing after this can be judged on an undrawn view (and each step would wait for its timeout).
+  if (!ok) await abort(`${label}: the view is not drawn`);
   return r.stats;
 }
 
-// Canvas pixels: how many are not the (black) background, how many distinct colours, and the
-// pixels themselves inside the window rectangle `rect` for a before/after comparison.
+// Canvas pixels: the fraction that is not the (black) background, how many distinct colours, and
+// how many pixels inside the window rectangle `rect` differ from the last call's (kept in the
+// page: only counts cross over).
 async function pixels(rect) {
   return page.evaluate((rect) => {
     const src = window.terrainViewer.viewer.canvas;
@@ -217,9 +231,16 @@ async function pixels(rect) {
       colours.add((d[i] >> 3) << 10 | (d[i + 1] >> 3) << 5 | (d[i + 2] >> 3));
     }
     const sx = c.width / src.clientWidth;
-    const inBox = rect ? Array.from(g.getImageData(Math.round(rect.x * sx), Math.round(rect.y * sx),
-      Math.max(1, Math.round(rect.w * sx)), Math.max(1, Math.round(rect.h * sx))).data) : null;
-    return { fraction: lit / (d.length / 4), colours: colours.size, inBox };
+    const x0 = Math.max(0, Math.round(rect.x * sx)), y0 = Math.max(0, Math.round(rect.y * sx));
+    const x1 = Math.min(c.width, Math.round((rect.x + rect.w) * sx)), y1 = Math.min(c.height, Math.round((rect.y + rect.h) * sx));
+    const box = x1 > x0 && y1 > y0 ? g.getImageData(x0, y0, x1 - x0, y1 - y0).data : new Uint8ClampedArray(0);
+    const last = window.lastBoxPixels;
+    let changed = 0;
+    if (last && last.length === box.length)
+      for (let i = 0; i < box.length; i += 4)
+        if (Math.abs(box[i] - last[i]) + Math.abs(box[i + 1] - last[i + 1]) + Math.abs(box[i + 2] - last[i + 2]) > 30) changed++;
+    window.lastBoxPixels = box;
+    return { fraction: lit / (d.length / 4), colours: colours.size, boxPixels: box.length / 4, changed };
   }, rect);
 }
 
@@ -324,10 +345,8 @@ checkHeights('after', inside, h1, maxError + 0.05);
 const px1 = await pixels(screen.rect);
 check(px1.fraction > 0.995, 'after: the canvas is all shaded terrain, no holes (refined tiles cover their whole rectangle)',
   `${(px1.fraction * 100).toFixed(2)} % terrain pixels`);
-let changed = 0;
-for (let i = 0; i < px1.inBox.length; i += 4)
-  if (Math.abs(px1.inBox[i] - px0.inBox[i]) + Math.abs(px1.inBox[i + 1] - px0.inBox[i + 1]) + Math.abs(px1.inBox[i + 2] - px0.inBox[i + 2]) > 30) changed++;
-check(changed > 0.05 * (px1.inBox.length / 4), 'after: the pixels inside the box changed', `${changed} of ${px1.inBox.length / 4}`);
+check(px1.boxPixels > 0 && px1.changed > 0.05 * px1.boxPixels, 'after: the pixels inside the box changed',
+  `${px1.changed} of ${px1.boxPixels}`);
 await screenshots('after');
 
 // --- the before/after toggle shows the kept tiles again ---
