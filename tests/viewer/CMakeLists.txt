@@ -2,7 +2,7 @@
 # server, and the viewer in headless chromium against a real server (node + playwright-core from
 # viewer/node_modules, installed by scripts/viewer-deps.sh). A missing node, chromium or
 # node_modules fails the browser test with a message saying what to install: it is not skipped.
-terrain_test(test_viewer_static SOURCES test_static_files.cpp LIBS terrain_api)
+terrain_test(test_viewer_static SOURCES test_static_files.cpp test_viewer_config.cpp LIBS terrain_service_core terrain_api)
 
 find_program(TERRAIN_NODE node)
 if(NOT TERRAIN_NODE)
