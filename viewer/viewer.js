@@ -180,6 +180,7 @@ async function selectTerrain(id) {
   state.terrain = record;
   state.current = await makeProvider(id);
   state.before = null;
+  state.mode = 'after';
   state.refinements = (await getJson(`/v1/terrains/${id}/refinements`)).refinements;
   setModeButtons();
   viewer.terrainProvider = state.current;
