@@ -1268,8 +1268,13 @@ ProgressiveMesh ProgressiveMesh::load(const std::string& path) {
             pm.visible_[id] = b;
         }
         pm.rebuild_from_cut();
-        const std::string cut = validate_manifold(pm.current_mesh());
+        const Mesh current = pm.current_mesh();
+        const std::string cut = validate_manifold(current);
         if (!cut.empty()) throw std::runtime_error("inconsistent cut: current mesh " + cut);
+        // A terrain never holds a triangle with xy area <= 0 (SurfaceKind::terrain); refine and
+        // coarsen rely on it, and a file that breaks it only wastes their expansion budget.
+        if (pm.kind_ == SurfaceKind::terrain && (count_non_ccw_xy(pm.orig_) || count_non_ccw_xy(current)))
+            throw std::runtime_error("terrain mesh has triangles that are not counter-clockwise in xy");
         pm.build_grid();
         return pm;
     } catch (const std::runtime_error& e) {
