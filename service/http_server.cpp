@@ -5,6 +5,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <limits>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -86,7 +87,10 @@ int HttpServer::start() {
     s.set_read_timeout(options_.read_timeout, 0);
     s.set_write_timeout(options_.write_timeout, 0);
     s.set_keep_alive_timeout(options_.idle_timeout);
-    s.set_keep_alive_max_count(1000);
+    // A connection is never closed for its request count (the idle timeout ends it): this build of
+    // cpp-httplib listens with a backlog of 5, so clients reconnecting every N requests overflow it
+    // under load and each dropped SYN waits a 1 s retransmit (a 0.5 s p99 under wrk with N = 1000).
+    s.set_keep_alive_max_count(std::numeric_limits<size_t>::max());
     const size_t threads = static_cast<size_t>(options_.threads), queue = static_cast<size_t>(options_.max_queue);
     s.new_task_queue = [threads, queue] { return new BoundedPool(threads, queue); };
     api::RouteConfig routes = options_.routes;
