@@ -179,4 +179,17 @@ public:
     bool pipeline_wired() const { return get("/readyz").json().value("pipeline", false); }
 };
 
+// Polls a job (its URL path) until it leaves queued/running or `seconds` pass; its last state.
+inline nlohmann::json wait_job(const Server& s, const std::string& job, double seconds) {
+    nlohmann::json j;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    while (std::chrono::steady_clock::now() < until) {
+        j = s.get(job).json();
+        const std::string st = j.value("state", "");
+        if (st != "queued" && st != "running") break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(25));
+    }
+    return j;
+}
+
 }  // namespace harness

@@ -20,18 +20,6 @@ namespace {
 
 const std::string kQuery = "/v1/terrains?format=raster&crs=EPSG:4326&anneal_seconds=0";
 
-json wait_job(const Server& s, const std::string& job, double seconds) {
-    json j;
-    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-    while (std::chrono::steady_clock::now() < until) {
-        j = s.get(job).json();
-        const std::string st = j.value("state", "");
-        if (st != "queued" && st != "running") break;
-        std::this_thread::sleep_for(std::chrono::milliseconds(25));
-    }
-    return j;
-}
-
 // tile-info's JSON for the tile bytes, or null when it refuses them.
 json tile_info(const Server& s, const std::string& bytes) {
     const fs::path f = s.write("tile.terrain", bytes);

@@ -12,6 +12,7 @@ using harness::Response;
 using harness::Server;
 using harness::listing;
 using harness::shell_quote;
+using harness::wait_job;
 using nlohmann::json;
 namespace fs = std::filesystem;
 
@@ -143,18 +144,6 @@ TEST_P(BadInputTable, AnsweredWithProblemJsonAndNothingStored) {
 
 INSTANTIATE_TEST_SUITE_P(Cases, BadInputTable, ::testing::Range<size_t>(0, cases().size()),
                          [](const ::testing::TestParamInfo<size_t>& info) { return std::string(cases()[info.param].name); });
-
-json wait_job(const Server& s, const std::string& job, double seconds) {
-    json j;
-    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-    while (std::chrono::steady_clock::now() < until) {
-        j = s.get(job).json();
-        const std::string st = j.value("state", "");
-        if (st != "queued" && st != "running") break;
-        std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    return j;
-}
 
 // Every listed terrain is either ready and serves layer.json, or not ready and serves nothing.
 void expect_nothing_half_built(const Server& s) {
