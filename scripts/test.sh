@@ -15,7 +15,7 @@ for kind in release asan; do
   echo "== $kind: test"
   if ! ctest --test-dir "build/$kind" --output-on-failure -j "${TERRAIN_JOBS:-$(nproc)}"; then status=1; fi
 done
-fuzz_seconds=${TERRAIN_FUZZ_SECONDS:-0}  # the 30 s smoke found an open xyz input (rc 77) at a961f20: off by default until it is fixed
+fuzz_seconds=${TERRAIN_FUZZ_SECONDS:-30}
 if [ "$fuzz_seconds" -gt 0 ]; then
   # The fuzz stage gets its own sanitizer options (scripts/fuzz.sh): libFuzzer keeps the input itself.
   echo "== fuzz: replay committed inputs, then ${fuzz_seconds}s per target"

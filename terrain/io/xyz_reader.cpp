@@ -39,7 +39,9 @@ Parsed parse_line(std::string_view line) {
         if (r.fields < 3 && r.numeric == r.fields) {
             const char* b = tok.data();
             const char* e = b + tok.size();
-            if (*b == '+') ++b;  // from_chars does not take a leading '+'
+            // from_chars does not take a leading '+'; skip one, but not before a second sign
+            // ("+-6" is not a number to strtod, nor to the upload probe that uses it).
+            if (*b == '+' && e - b > 1 && b[1] != '-') ++b;
             double d;
             auto [ptr, ec] = std::from_chars(b, e, d);
             if (ec == std::errc() && ptr == e) r.v[r.numeric++] = d;

@@ -48,6 +48,13 @@ TEST(Xyz, FewerColumns) {
     EXPECT_READ_ERROR(io_test::write_text("a.xyz", "1 2 3\n4 5\n"), "line 2: 2 columns, expected at least 3");
 }
 
+TEST(Xyz, SignsAsStrtodReadsThem) {
+    // One leading '+' is a sign; "+-6" is not a number (nor to strtod, which the upload probe uses).
+    io_test::expect_xyz(read_points(io_test::write_text("a.xyz", "+1 -2 +3e1\n")), {{1, -2, 30}});
+    EXPECT_READ_ERROR(io_test::write_text("b.xyz", "1 2 3\n+7 +-6 1\n"), "\"+-6\" is not a number");
+    EXPECT_READ_ERROR(io_test::write_text("c.xyz", "1 2 3\n++7 6 1\n"), "\"++7\" is not a number");
+}
+
 TEST(Xyz, NaNAndInf) {
     EXPECT_READ_ERROR(io_test::write_text("a.xyz", "1 2 3\n1 nan 3\n"), "line 2: NaN or infinite");
     EXPECT_READ_ERROR(io_test::write_text("b.xyz", "1 2 inf\n"), "line 1: NaN or infinite");
