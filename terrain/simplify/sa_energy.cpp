@@ -325,10 +325,34 @@ void SaEnergy::recompute_all() {
     if (terrain_) {
         std::fill(head_.begin(), head_.end(), kNone);
         std::fill(next_.begin(), next_.end(), kNone);
+        // Each post goes to the alive triangle that holds it most deeply in xy (as locate() picks),
+        // found by scanning the posts in every triangle's xy box through the region grid: about
+        // two box hits per post in all, where a walk per post from its representative costs rings
+        // that grow with the collapsed area. A post no triangle holds (none in a valid TIN) walks.
+        // (The bucket update after an operation keeps the first holder; ties only arise on shared
+        // edges, where both triangles give the post the same height.)
+        const Mesh& m = pm_.original();
+        std::vector<double> depth(nv_, -INFINITY);
+        std::vector<uint32_t> in_box;
+        for (uint32_t t = 0; t < nt_; ++t) {
+            if (!pm_.is_alive(t)) continue;
+            TriGeo g;
+            fill_geo(t, g);
+            const XYBox box{std::min({g.a.x, g.b.x, g.c.x}), std::min({g.a.y, g.b.y, g.c.y}),
+                            std::max({g.a.x, g.b.x, g.c.x}), std::max({g.a.y, g.b.y, g.c.y})};
+            pm_.leaves_in(box, in_box);
+            for (uint32_t l : in_box) {
+                double inside = 0;
+                leaf_value(m.positions[l], g, inside);
+                if (inside > depth[l]) depth[l] = inside, leaf_arg_[l] = t;
+            }
+        }
         // Posts in increasing id order, each pushed to the front of its bucket.
         for (uint32_t l = 0; l < nv_; ++l) {
-            const uint32_t t = locate(l);
-            leaf_arg_[l] = t;
+            // A post on an edge (grid posts along a long border edge) can read a hair below 0 in
+            // both triangles: within 1e-9 of a barycentric unit it is held.
+            if (!(depth[l] >= -1e-9)) leaf_arg_[l] = locate(l);
+            const uint32_t t = leaf_arg_[l];
             if (t == kNone) continue;
             next_[l] = head_[t];
             head_[t] = l;
