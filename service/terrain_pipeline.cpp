@@ -192,6 +192,7 @@ BuildSummary build_terrain(BuildContext& ctx) {
     // target_error floors every level's error: levels never cut finer than it (detail below it is
     // what refinements add).
     po.min_error = ctx.options.target_error;
+    po.anneal_seconds = ctx.options.anneal_seconds;
     po.progress = [&](double f, const char*) {
         check_cancel();
         ctx.report("tile", 0.5 + 0.45 * f);
@@ -224,6 +225,7 @@ BuildSummary build_terrain(BuildContext& ctx) {
     json levels = json::array();
     for (const LevelReport& l : pyramid.levels)
         levels.push_back({{"z", l.z}, {"target_error_m", l.target_error}, {"measured_error_m", l.measured_error},
+                          {"greedy_error_m", l.greedy_error}, {"annealed", l.annealed}, {"anneal_seconds", l.anneal_seconds},
                           {"triangles", l.mesh_triangles}, {"tiles", l.tiles}});
     s.extra = {{"levels", levels}, {"coarsest_faces", model.coarsest_faces}, {"post_spacing_m", data.post_spacing_m},
                {"vertical_datum", data.vertical.applied}};

@@ -28,7 +28,7 @@ static void write_file(const fs::path& path, const void* data, size_t size) {
 }
 
 static int run_tile(const std::vector<std::string>& argv) {
-    Args args(argv, {"out", "max-zoom", "crs", "format", "z-units", "quality", "max-edge-factor"}, {"quiet"});
+    Args args(argv, {"out", "max-zoom", "crs", "format", "z-units", "quality", "max-edge-factor", "anneal-seconds"}, {"quiet"});
     const std::string input = args.positional(0, "INPUT file");
     const auto out = args.get("out");
     if (!out) throw UsageError("missing --out DIR");
@@ -52,6 +52,8 @@ static int run_tile(const std::vector<std::string>& argv) {
     if (po.max_zoom > kMaxTileLevel) throw UsageError("--max-zoom must be <= " + std::to_string(kMaxTileLevel));
     po.post_spacing_m = data.post_spacing_m;
     po.quality = quality;
+    po.anneal_seconds = args.get_double("anneal-seconds", 0);
+    if (!(po.anneal_seconds >= 0)) throw UsageError("--anneal-seconds must be >= 0");
     po.progress = [&](double f, const char*) {
         if (quiet) return;
         const int width = 40, done = int(f * width + 0.5);
@@ -80,6 +82,8 @@ static int run_tile(const std::vector<std::string>& argv) {
     for (const LevelReport& l : pyramid.levels) {
         tiles += l.tiles;
         levels.push_back({{"z", l.z}, {"target_error_m", l.target_error}, {"measured_error_m", l.measured_error},
+                          {"greedy_error_m", l.greedy_error}, {"annealed", l.annealed},
+                          {"anneal", {{"moves", l.anneal_moves}, {"accepted", l.anneal_accepted}, {"seconds", l.anneal_seconds}}},
                           {"posts_over_target", l.posts_over}, {"mesh_triangles", l.mesh_triangles},
                           {"tiles", l.tiles}, {"tile_triangles", l.tile_triangles}, {"bytes", l.bytes}});
     }
@@ -96,14 +100,17 @@ static int run_tile(const std::vector<std::string>& argv) {
 extern const Command tile_command = {
     "tile", "build a quantized-mesh-1.0 tile pyramid with layer.json from a terrain file",
     "usage: terrain-lod tile INPUT --out DIR [--max-zoom Z] [--quality Q] [--crs EPSG:N] [--format F]\n"
-    "                        [--z-units m|ft|us-ft] [--max-edge-factor F] [--quiet]\n\n"
+    "                        [--z-units m|ft|us-ft] [--max-edge-factor F] [--anneal-seconds S] [--quiet]\n\n"
     "Ingests INPUT (LAS, PCD, PLY, XYZ/CSV or any GDAL raster), triangulates it, simplifies it into a\n"
     "collapse-tree progressive mesh and writes DIR/layer.json and DIR/{z}/{x}/{y}.terrain (gzip,\n"
     "quantized-mesh-1.0 with octvertexnormals, watermask and metadata extensions, TMS scheme).\n"
     "Each level z is cut so that no original post is farther vertically from the surface than\n"
     "Q x CesiumJS's geometric error for z (77,067 m at level 0, halving per level; Q = --quality,\n"
     "default 1). Levels run from 0 to the level matching the data's post spacing (65 posts per\n"
-    "tile side), or to --max-zoom. Heights are metres above the WGS84 ellipsoid. Prints a JSON\n"
+    "tile side), or to --max-zoom. --anneal-seconds S (default 0) shares S seconds of simulated\n"
+    "annealing among the levels: each level's greedy cut is annealed at its size and kept when that\n"
+    "lowers its max vertical error (greedy_error_m vs measured_error_m in the summary).\n"
+    "Heights are metres above the WGS84 ellipsoid. Prints a JSON\n"
     "summary with triangles, tiles, bytes and the measured error per level; a progress bar on stderr.",
     run_tile};
 

@@ -1,11 +1,13 @@
 #include "terrain/tiles/pyramid.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <nlohmann/json.hpp>
 
 #include "terrain/pm/region_mesh.h"
+#include "terrain/simplify/anneal.h"
 #include "terrain/tiles/clip.h"
 #include "terrain/tiles/gzip.h"
 #include "terrain/tiles/quantized_mesh.h"
@@ -231,6 +233,45 @@ std::vector<TileId> cut_tiles(const Mesh& mesh, const GeoPlane& plane, int z, co
     return written;
 }
 
+// Max vertical error over `posts` of pm's current surface.
+double max_vertical_error(PostLocator& locator, const std::vector<uint32_t>& posts) {
+    double worst = 0;
+    for (uint32_t p : posts) worst = std::max(worst, locator.vertical_error(p));
+    return worst;
+}
+
+// Anneals the level's greedy cut at its size for `seconds` (the paper's moves: expand one visible
+// collapse point, collapse one edge). The annealer minimises a two-sided distance; the level
+// promises a vertical error at the posts, so the result is kept only when that is lower than the
+// greedy cut's, else every move is undone through the journal.
+void anneal_level(ProgressiveMesh& pm, PostLocator& locator, const std::vector<uint32_t>& posts, double seconds,
+                  uint64_t seed, LevelReport& report) {
+    std::vector<ProgressiveMesh::Change> journal;
+    struct JournalOff {  // an exception (a cancelled job) must not leave pm pointing at `journal`
+        ProgressiveMesh& pm;
+        ~JournalOff() { pm.set_journal(nullptr); }
+    } off{pm};
+    pm.set_journal(&journal);
+    AnnealOptions ao;
+    ao.seed = seed;
+    ao.max_moves = 0;
+    ao.time_limit = seconds;
+    ao.guard_true_hausdorff = false;  // the guard here is the level's own measure, below
+    const auto t0 = std::chrono::steady_clock::now();
+    const AnnealResult ar = anneal(pm, ao);
+    report.anneal_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    report.anneal_moves = ar.moves;
+    report.anneal_accepted = ar.accepted;
+    pm.set_journal(nullptr);
+    const double err = max_vertical_error(locator, posts);
+    if (err < report.greedy_error) {
+        report.measured_error = err;
+        report.annealed = true;
+    } else {
+        pm.undo(journal, 0);
+    }
+}
+
 }  // namespace
 
 std::vector<TileId> cut_level_tiles(const ProgressiveMesh& pm, const GeoPlane& plane, int z, const GeoRect& region,
@@ -294,14 +335,18 @@ PyramidResult build_pyramid(ProgressiveMesh& pm, const GeoPlane& plane, const Py
     std::vector<uint32_t> posts(original.positions.size());
     for (uint32_t i = 0; i < posts.size(); ++i) posts[i] = i;
     PostLocator locator(pm);
+    // Every level gets the same share of the annealing budget (a level too small to move skips it).
+    const double anneal_share = options.anneal_seconds / (result.max_zoom + 1);
     for (int z = 0; z <= result.max_zoom; ++z) {
         if (options.progress) options.progress(double(z) / (result.max_zoom + 1), "tile");
         LevelReport report;
         report.z = z;
         report.target_error = std::max(options.quality * level_geometric_error(z), options.min_error);
         const CutStats cut = cut_to_vertical_error(pm, locator, posts, report.target_error);
-        report.measured_error = cut.max_error;
+        report.measured_error = report.greedy_error = cut.max_error;
         report.posts_over = cut.posts_over;
+        if (anneal_share > 0 && pm.face_count() >= kMinAnnealFaces && cut.max_error > 0)
+            anneal_level(pm, locator, posts, anneal_share, options.anneal_seed + z, report);
         cut_tiles(pm.current_mesh(), plane, z, bounds, result.available, sink, report);
         result.levels.push_back(report);
     }

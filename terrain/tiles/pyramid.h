@@ -22,6 +22,12 @@ struct PyramidOptions {
     // (level_geometric_error): 1 serves exactly what Cesium assumes; smaller is finer.
     double quality = 1.0;
     double min_error = 0;        // no level is cut finer than this (metres)
+    // Simulated annealing of each level's mesh at its greedy size (terrain/simplify/anneal.h),
+    // seconds in all, shared equally by the levels (one with fewer than kMinAnnealFaces triangles
+    // skips its share); 0 keeps the greedy cuts. A level keeps its annealed mesh only when that lowers its max vertical error
+    // at the posts; the next level is cut (expanded) from it, so levels need not nest.
+    double anneal_seconds = 0;
+    uint64_t anneal_seed = 1;
     std::function<void(double fraction, const char* what)> progress;  // may be empty
 };
 
@@ -29,6 +35,10 @@ struct LevelReport {
     int z = 0;
     double target_error = 0;     // metres
     double measured_error = 0;   // max vertical error over all posts of the level's global mesh
+    double greedy_error = 0;     // the same for the greedy cut, before annealing (== measured_error when not annealed)
+    bool annealed = false;       // the annealed mesh was kept (it lowered the error at the same size)
+    size_t anneal_moves = 0, anneal_accepted = 0;
+    double anneal_seconds = 0;   // annealing loop and energy set-up
     size_t posts_over = 0;       // posts above target (0 unless an expansion was refused)
     size_t mesh_triangles = 0;   // the level's global mesh
     size_t tiles = 0, tile_triangles = 0, bytes = 0;  // what was written (gzip bytes)
@@ -44,6 +54,8 @@ struct PyramidResult {
 // Receives every tile: gzip-compressed quantized-mesh bytes with all extensions (octvertexnormals,
 // watermask, metadata); a server strips what the client did not ask for.
 using TileSink = std::function<void(const TileId&, const std::vector<uint8_t>&)>;
+
+constexpr size_t kMinAnnealFaces = 32;  // below this a level has too few edges to move
 
 // Cuts `pm` (a terrain progressive mesh in `plane`'s coordinates, in its coarsest state) level by
 // level, finest last, and hands every tile to `sink`. On return `pm` holds the max-zoom cut.

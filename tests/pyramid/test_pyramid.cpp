@@ -24,7 +24,7 @@ struct Built {
     size_t bytes = 0;
 };
 
-Built build(const std::string& path, int max_zoom = -1) {
+Built build(const std::string& path, int max_zoom = -1, double anneal_seconds = 0) {
     Built b;
     b.data = ingest(path);
     TerrainModel model = build_terrain_model(b.data);
@@ -32,6 +32,7 @@ Built build(const std::string& path, int max_zoom = -1) {
     PyramidOptions po;
     po.max_zoom = max_zoom;
     po.post_spacing_m = b.data.post_spacing_m;
+    po.anneal_seconds = anneal_seconds;
     b.pyramid = build_pyramid(pm, model.plane, po, [&](const TileId& id, const std::vector<uint8_t>& bytes) {
         b.bytes += bytes.size();
         b.tiles[{id.z, id.x, id.y}] = decode(bytes);
@@ -174,6 +175,43 @@ TEST(Pyramid, BlancaDemIsCrackFreeAndWithinEveryLevelsError) {
     for (size_t z = 1; z < b.pyramid.levels.size(); ++z)
         EXPECT_GE(b.pyramid.levels[z].mesh_triangles, b.pyramid.levels[z - 1].mesh_triangles);
     EXPECT_LT(b.pyramid.levels.back().mesh_triangles, 2 * b.data.enu.size() / 2);
+}
+
+// Annealed levels (the paper's moves at each level's greedy size): the pyramid keeps every
+// guarantee of the greedy one, and a level that kept its annealed mesh has a lower max vertical
+// error than its greedy cut had at the same size.
+TEST(Pyramid, AnnealedLevelsLowerTheErrorAndStayCrackFree) {
+    const Built greedy = build(TERRAIN_SAMPLES "/blanca.asc");
+    const Built b = build(TERRAIN_SAMPLES "/blanca.asc", -1, 8.0);
+    check_pyramid(b);
+    ASSERT_EQ(b.pyramid.levels.size(), greedy.pyramid.levels.size());
+    int annealed = 0;
+    for (size_t z = 0; z < b.pyramid.levels.size(); ++z) {
+        const LevelReport& l = b.pyramid.levels[z];
+        SCOPED_TRACE("level " + std::to_string(z));
+        EXPECT_LE(l.measured_error, l.greedy_error);
+        EXPECT_LE(l.greedy_error, l.target_error);
+        if (l.mesh_triangles >= kMinAnnealFaces) {
+            EXPECT_GT(l.anneal_moves, 0u);
+        }
+        if (l.annealed) {
+            ++annealed;
+            EXPECT_LT(l.measured_error, l.greedy_error);
+        } else {
+            EXPECT_EQ(l.measured_error, l.greedy_error);
+        }
+        // Up to the first annealed level both runs cut the same greedy meshes.
+        if (annealed == 0) {
+            EXPECT_EQ(l.mesh_triangles, greedy.pyramid.levels[z].mesh_triangles);
+        }
+    }
+    EXPECT_GE(annealed, 2);
+    // The coarsest level that moves: the annealed mesh beats the greedy one by a clear margin.
+    for (const LevelReport& l : b.pyramid.levels)
+        if (l.mesh_triangles >= kMinAnnealFaces) {
+            EXPECT_LT(l.measured_error, 0.97 * l.greedy_error) << "level " << l.z;
+            break;
+        }
 }
 
 TEST(Pyramid, HaystackRockPointCloud) {
