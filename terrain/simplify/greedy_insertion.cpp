@@ -68,7 +68,7 @@ public:
         sy_ = r >= 1 ? std::clamp(std::round(kSteps * r), 1.0, kMax) : kSteps;
     }
 
-    GreedyInsertionResult run(size_t target) {
+    GreedyInsertionResult run(size_t target, double stop_error) {
         const uint32_t W = uint32_t(w_), H = uint32_t(g_.height);
         const size_t max_faces = 2 * size_t(W - 1) * size_t(H - 1);
         target = std::clamp<size_t>(target, 2, max_faces);
@@ -78,6 +78,7 @@ public:
         while (dt_.number_of_faces() < target) {
             while (!heap_.empty() && stale(heap_.top())) heap_.pop();
             if (heap_.empty()) break;  // every post is a vertex (cannot happen below max_faces)
+            if (heap_.top().err <= stop_error) break;  // the top is the worst post: all are within
             uint32_t post = heap_.top().post;
             if (target - dt_.number_of_faces() == 1 && !on_border(post)) {
                 // An interior post would overshoot by one: take the worst border post instead.
@@ -183,7 +184,7 @@ private:
 
 }  // namespace
 
-GreedyInsertionResult greedy_insertion(const HeightGrid& grid, size_t target_triangles) {
+GreedyInsertionResult greedy_insertion(const HeightGrid& grid, size_t target_triangles, double stop_error) {
     auto fail = [](const std::string& what) { throw std::invalid_argument("greedy_insertion: " + what); };
     if (grid.width < 2 || grid.height < 2)
         fail("grid of " + std::to_string(grid.width) + " x " + std::to_string(grid.height) + " posts (need 2 x 2)");
@@ -198,7 +199,8 @@ GreedyInsertionResult greedy_insertion(const HeightGrid& grid, size_t target_tri
         if (!std::isfinite(grid.heights[p]))
             fail("non-finite height at post " + std::to_string(p % size_t(grid.width)) + ", " +
                  std::to_string(p / size_t(grid.width)));
-    return Inserter(grid).run(target_triangles);
+    if (std::isnan(stop_error)) fail("stop_error is NaN");
+    return Inserter(grid).run(target_triangles, stop_error);
 }
 
 }  // namespace terrain

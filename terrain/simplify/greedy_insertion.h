@@ -41,8 +41,10 @@ struct GreedyInsertionResult {
 // on the grid border one; when one triangle is left to add and the worst post is interior, the
 // worst border post is inserted instead, and if none is left the run ends one short
 // (exact = false). Ties in error go to the lower grid index, so the result is deterministic.
+// With stop_error >= 0 the run also ends as soon as no post is farther than stop_error from the
+// surface (the paper's error threshold; exact is then false unless the count happened to match).
 // Throws std::invalid_argument for a grid under 2 x 2 posts, a heights array of the wrong size, a
 // non-finite height, or non-positive or non-finite spacings.
-GreedyInsertionResult greedy_insertion(const HeightGrid& grid, size_t target_triangles);
+GreedyInsertionResult greedy_insertion(const HeightGrid& grid, size_t target_triangles, double stop_error = -1);
 
 }  // namespace terrain

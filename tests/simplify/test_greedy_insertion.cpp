@@ -4,6 +4,7 @@
 // post is a vertex.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "terrain/error/vertical_error.h"
@@ -131,6 +132,36 @@ TEST(GreedyInsertion, EveryPostInsertedGivesZeroError) {
     EXPECT_EQ(over.max_error, 0);
     // The error before the last posts is positive (blanca has no flat 20 x 15 window).
     EXPECT_GT(greedy_insertion(c.grid, all / 2).max_error, 0);
+}
+
+TEST(GreedyInsertion, NarrowGridsReachEveryPost) {
+    // 2 x N and N x 2 windows: every post is on the border, so each insertion adds one triangle.
+    for (const auto& [cols, rows] : {std::pair{2, 40}, std::pair{40, 2}}) {
+        const Crop c = blanca(cols, rows);
+        for (size_t target = 2; target <= 2 * 39; target += 7) check(c, greedy_insertion(c.grid, target), target);
+        const GreedyInsertionResult all = greedy_insertion(c.grid, 2 * 39);
+        EXPECT_EQ(all.mesh.vertex_count(), 80u);
+        EXPECT_EQ(all.max_error, 0);
+    }
+}
+
+TEST(GreedyInsertion, StopErrorEndsAtTheFirstMeshWithinIt) {
+    const Crop c = blanca(100, 100);
+    const double limit = 10;
+    const GreedyInsertionResult r = greedy_insertion(c.grid, 1u << 30, limit);
+    EXPECT_LE(r.max_error, limit);
+    EXPECT_NEAR(r.max_error, vertical_error(c.tin, r.mesh).max_at_posts, 1e-6);
+    EXPECT_FALSE(r.exact);
+    // The same deterministic sequence cut by count: at r's count it is r; one insertion earlier
+    // (one triangle fewer for a border post, two for an interior one) it is still above the limit.
+    const GreedyInsertionResult same = greedy_insertion(c.grid, r.mesh.face_count());
+    EXPECT_EQ(same.vertex_posts, r.vertex_posts);
+    const uint32_t last = r.vertex_posts.back(), i = last % 100, j = last / 100;
+    const bool border = i == 0 || j == 0 || i == 99 || j == 99;
+    const GreedyInsertionResult before = greedy_insertion(c.grid, r.mesh.face_count() - (border ? 1 : 2));
+    ASSERT_EQ(before.vertex_posts.size() + 1, r.vertex_posts.size());
+    EXPECT_TRUE(std::equal(before.vertex_posts.begin(), before.vertex_posts.end(), r.vertex_posts.begin()));
+    EXPECT_GT(before.max_error, limit);
 }
 
 TEST(GreedyInsertion, Deterministic) {
