@@ -171,9 +171,10 @@ paths:
         - {name: max_zoom, in: query, schema: {type: integer, minimum: 0, maximum: 24},
            description: 'deepest tile level; default: chosen by the build from the data resolution'}
         - {name: anneal_seconds, in: query, schema: {type: number, minimum: 0, maximum: 3600, default: 2.0},
-           description: 'time budget of the simulated-annealing optimisation; 0 disables it. Accepted and
-             recorded with the terrain, but the current build does not anneal its tile levels yet: levels are
-             greedy cuts at their vertical error (the annealer runs from the CLI, `terrain-lod simplify --method sa`)'}
+           description: 'seconds of simulated annealing, shared equally by the tile levels; 0 disables it.
+             Each level''s greedy cut (at its vertical error) is annealed at its triangle count and kept
+             when that lowers its max vertical error at the posts; the job''s levels list greedy_error_m
+             beside measured_error_m and annealed. Finer levels are cut from the annealed coarser ones.'}
       requestBody:
         required: true
         content:

@@ -1248,13 +1248,6 @@ ProgressiveMesh ProgressiveMesh::load(const std::string& path) {
                     throw std::runtime_error(at + "side triangle out of range");
             }
         }
-        // Parent and child links must agree both ways; the cut and every undo walk the forest in
-        // both directions, and a one-sided link makes an expansion impossible to take back.
-        for (uint64_t id = nv; id < nn; ++id)
-            for (uint32_t c : pm.nodes_[id].child)
-                if (pm.nodes_[c].parent != id)
-                    throw std::runtime_error("node " + std::to_string(id) + ": child " + std::to_string(c) +
-                                             " names another parent");
         for (uint64_t id = 0; id < nn; ++id) {
             const uint32_t p = pm.nodes_[id].parent;
             if (p != kNone && pm.nodes_[p].child[0] != id && pm.nodes_[p].child[1] != id)
@@ -1266,6 +1259,23 @@ ProgressiveMesh ProgressiveMesh::load(const std::string& path) {
             const uint8_t b = r.get<uint8_t>();
             if (b > 1) throw std::runtime_error("bad visibility flag");
             pm.visible_[id] = b;
+        }
+        // A child must name its parent back wherever the cut can reach: a visible node and every
+        // node below one (expanding them and taking that back walks the links both ways; a
+        // one-sided link there makes an expansion impossible to undo). Elsewhere a node whose
+        // child names another parent is a dead node: an annealing move that created it was undone
+        // (expanded) and a later collapse took its child; recollapse refuses it, so it is inert.
+        // Children have smaller ids than their parents, so one pass from the top marks the nodes
+        // at or below the cut.
+        std::vector<uint8_t> reached(pm.visible_.begin(), pm.visible_.end());
+        for (uint64_t id = nn; id-- > nv;) {
+            if (!reached[id]) continue;
+            for (uint32_t c : pm.nodes_[id].child) {
+                if (pm.nodes_[c].parent != id)
+                    throw std::runtime_error("node " + std::to_string(id) + ": child " + std::to_string(c) +
+                                             " names another parent");
+                reached[c] = 1;
+            }
         }
         pm.rebuild_from_cut();
         const Mesh current = pm.current_mesh();

@@ -181,6 +181,30 @@ TEST(Anneal, TerrainTinHasNoFlipAndKeepsItsArea) {
     EXPECT_NEAR(xy_area(out), xy_area(blanca()), 1e-6 * xy_area(blanca()));
 }
 
+// Undone moves leave dead nodes in the forest (created, expanded again, their children taken by a
+// later collapse). The annealed model must still save and load, and then refine to full detail and
+// coarsen back like the in-memory one.
+TEST(Anneal, AnnealedForestSavesLoadsAndStillRefines) {
+    for (const SurfaceKind kind : {SurfaceKind::terrain, SurfaceKind::general}) {
+        ProgressiveMesh pm(kind == SurfaceKind::terrain ? blanca() : cow(), kind);
+        simplify_qem(pm, kind == SurfaceKind::terrain ? 200 : 300);
+        const AnnealResult r = anneal(pm, raw(moves(3000), 5));
+        ASSERT_GT(r.moves - r.accepted, 0u);  // some moves were undone
+        const std::string path = ::testing::TempDir() + "/annealed.tlpm";
+        pm.save(path);
+        ProgressiveMesh back = ProgressiveMesh::load(path);
+        EXPECT_TRUE(same_mesh(back.current_mesh(), pm.current_mesh()));
+        // Everything expands back to the original triangles, in both copies.
+        for (ProgressiveMesh* m : {&pm, &back}) {
+            const Box3 b = m->original().bounds();
+            m->refine({b.min.x - 1, b.min.y - 1, b.max.x + 1, b.max.y + 1}, 0);
+            Mesh full = m->current_mesh();
+            EXPECT_EQ(full.face_count(), m->original().face_count());
+            EXPECT_EQ(validate_manifold(full), "");
+        }
+    }
+}
+
 TEST(Anneal, RejectsAnUnboundedRun) {
     ProgressiveMesh pm(cow(), SurfaceKind::general);
     simplify_qem(pm, 116);
