@@ -14,7 +14,7 @@
 // Posts a mesh does not cover are counted, not measured.
 //
 //   build/<dir>/bench/bench_levels_delatin [--input FILE --crs C --z-units U] [--max-tiles N]
-//                                          [--max-zoom Z] [--quality Q] [--anchor]
+//                                          [--max-zoom Z] [--quality Q] [--anneal-seconds S] [--anchor]
 // Default input tests/data/trinidad.nc (EPSG:4326, feet). Prints a markdown table on stdout.
 // --anchor instead runs greedy insertion on the 513 x 513 crop around Blanca Peak at the triangle
 // counts of ../shared/reference/anchors.md (Delatin 0.2: 52.18 / 41.29 / 16.65 m at the posts).
@@ -205,6 +205,7 @@ struct Options {
     size_t max_tiles = 0;  // 0: every tile
     int max_zoom = -1;
     double quality = 1.0;
+    double anneal_seconds = 0;  // PyramidOptions::anneal_seconds (`terrain-lod tile --anneal-seconds`)
     bool anchor = false;
 };
 
@@ -223,6 +224,7 @@ Options parse(int argc, char** argv) {
         else if (a == "--max-tiles") o.max_tiles = std::stoul(value());
         else if (a == "--max-zoom") o.max_zoom = std::stoi(value());
         else if (a == "--quality") o.quality = std::stod(value());
+        else if (a == "--anneal-seconds") o.anneal_seconds = std::stod(value());
         else if (a == "--anchor") o.anchor = true;
         else throw std::invalid_argument("unknown option " + a);
     }
@@ -281,6 +283,7 @@ int run(int argc, char** argv) {
     po.max_zoom = o.max_zoom;
     po.post_spacing_m = data.post_spacing_m;
     po.quality = o.quality;
+    po.anneal_seconds = o.anneal_seconds;
     std::map<std::tuple<int, uint32_t, uint32_t>, std::vector<uint8_t>> tiles;
     const PyramidResult pyramid = build_pyramid(model.pm, model.plane, po, [&](const TileId& id, const std::vector<uint8_t>& b) {
         tiles[{id.z, id.x, id.y}] = b;
@@ -356,6 +359,12 @@ int run(int argc, char** argv) {
                     level.z, level.target_error, level.measured_error, ours_max.size(), all, posts, level.mesh_triangles, tri_ours, tri_greedy,
                     mo, mg, mo / mg, xo, xg, xo / xg, wins, tri_equal, double(tri_ours) / double(tri_equal), std::sqrt(sum2_ours / double(posts - unc_ours)),
                     std::sqrt(sum2_greedy / double(posts - unc_greedy)), extra_ours, unc_ours, unc_greedy, greedy_s);
+        if (level.annealed) {
+            char note[160];
+            std::snprintf(note, sizeof note, "level %d: annealed mesh kept (greedy cut %.2f m -> %.2f m, %.1f s)", level.z,
+                          level.greedy_error, level.measured_error, level.anneal_seconds);
+            notes.push_back(note);
+        }
         if (over_equal)
             notes.push_back("level " + std::to_string(level.z) + ": " + std::to_string(over_equal) +
                             " equal-error greedy meshes measured above our error (should be none)");
