@@ -1158,22 +1158,42 @@ struct Reader {
 }  // namespace
 
 void ProgressiveMesh::save(const std::string& path) const {
+    // Dead nodes are not written. A node is dead when a child of it (or of a node below it) names
+    // another parent: an annealing move created it, the move was undone (it was expanded again)
+    // and a later collapse took the child. recollapse refuses such a node for good, so it carries
+    // nothing; the loader checks that links agree both ways, so the file holds only live nodes,
+    // renumbered in order (children keep smaller ids than their parents). A live node whose
+    // parent is dead becomes a root.
+    const uint32_t nn = uint32_t(nodes_.size()), nv = uint32_t(orig_.positions.size());
+    std::vector<uint8_t> live(nn, 1);
+    for (uint32_t id = nv; id < nn; ++id)
+        for (uint32_t c : nodes_[id].child)
+            if (nodes_[c].parent != id || !live[c]) live[id] = 0;
+    std::vector<uint32_t> renumber(nn, kNone);
+    uint32_t kept = 0;
+    for (uint32_t id = 0; id < nn; ++id)
+        if (live[id]) renumber[id] = kept++;
+    auto link = [&](uint32_t x) { return x == kNone ? kNone : renumber[x]; };  // a dead parent: kNone
+
     Writer w;
-    w.buf.reserve(kHeader + orig_.positions.size() * 24 + orig_.triangles.size() * 12 + nodes_.size() * (kNodeBytes + 1) + 4);
-    w.buf.insert(w.buf.end(), kMagic, kMagic + 4);
+    w.buf.assign(kMagic, kMagic + 4);  // (insert after reserve trips a false -Wstringop-overflow in g++ 12)
+    w.buf.reserve(kHeader + orig_.positions.size() * 24 + orig_.triangles.size() * 12 + size_t(kept) * (kNodeBytes + 1) + 4);
     w.put<uint32_t>(kVersion);
     w.put<uint32_t>(uint32_t(kind_));
     w.put<uint32_t>(uint32_t(orig_.positions.size()));
     w.put<uint32_t>(uint32_t(orig_.triangles.size()));
-    w.put<uint32_t>(uint32_t(nodes_.size()));
+    w.put<uint32_t>(kept);
     for (const Vec3& p : orig_.positions) w.put(p.x), w.put(p.y), w.put(p.z);
     for (const Triangle& t : orig_.triangles) w.put(t[0]), w.put(t[1]), w.put(t[2]);
-    for (const CollapseNode& n : nodes_) {
-        w.put(n.parent), w.put(n.child[0]), w.put(n.child[1]), w.put(n.position_leaf);
+    for (uint32_t id = 0; id < nn; ++id) {
+        if (!live[id]) continue;
+        const CollapseNode& n = nodes_[id];
+        w.put(link(n.parent)), w.put(link(n.child[0])), w.put(link(n.child[1])), w.put(n.position_leaf);
         w.put(n.side[0]), w.put(n.side[1]), w.put(n.error);
         w.put(n.leaf_box.min_x), w.put(n.leaf_box.min_y), w.put(n.leaf_box.max_x), w.put(n.leaf_box.max_y);
     }
-    for (size_t v = 0; v < nodes_.size(); ++v) w.buf.push_back(visible_[v] ? 1 : 0);
+    for (uint32_t id = 0; id < nn; ++id)
+        if (live[id]) w.buf.push_back(visible_[id] ? 1 : 0);
     const uint32_t crc = uint32_t(crc32(0L, w.buf.data(), uInt(w.buf.size())));
     w.put(crc);
     std::ofstream f(path, std::ios::binary | std::ios::trunc);
@@ -1248,6 +1268,13 @@ ProgressiveMesh ProgressiveMesh::load(const std::string& path) {
                     throw std::runtime_error(at + "side triangle out of range");
             }
         }
+        // Parent and child links must agree both ways; the cut and every undo walk the forest in
+        // both directions, and a one-sided link makes an expansion impossible to take back.
+        for (uint64_t id = nv; id < nn; ++id)
+            for (uint32_t c : pm.nodes_[id].child)
+                if (pm.nodes_[c].parent != id)
+                    throw std::runtime_error("node " + std::to_string(id) + ": child " + std::to_string(c) +
+                                             " names another parent");
         for (uint64_t id = 0; id < nn; ++id) {
             const uint32_t p = pm.nodes_[id].parent;
             if (p != kNone && pm.nodes_[p].child[0] != id && pm.nodes_[p].child[1] != id)
@@ -1259,23 +1286,6 @@ ProgressiveMesh ProgressiveMesh::load(const std::string& path) {
             const uint8_t b = r.get<uint8_t>();
             if (b > 1) throw std::runtime_error("bad visibility flag");
             pm.visible_[id] = b;
-        }
-        // A child must name its parent back wherever the cut can reach: a visible node and every
-        // node below one (expanding them and taking that back walks the links both ways; a
-        // one-sided link there makes an expansion impossible to undo). Elsewhere a node whose
-        // child names another parent is a dead node: an annealing move that created it was undone
-        // (expanded) and a later collapse took its child; recollapse refuses it, so it is inert.
-        // Children have smaller ids than their parents, so one pass from the top marks the nodes
-        // at or below the cut.
-        std::vector<uint8_t> reached(pm.visible_.begin(), pm.visible_.end());
-        for (uint64_t id = nn; id-- > nv;) {
-            if (!reached[id]) continue;
-            for (uint32_t c : pm.nodes_[id].child) {
-                if (pm.nodes_[c].parent != id)
-                    throw std::runtime_error("node " + std::to_string(id) + ": child " + std::to_string(c) +
-                                             " names another parent");
-                reached[c] = 1;
-            }
         }
         pm.rebuild_from_cut();
         const Mesh current = pm.current_mesh();

@@ -3,6 +3,9 @@
 // terrain never flips, and the annealed mesh is never worse than its QEM start (true Hausdorff).
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <iterator>
+
 #include "terrain/error/hausdorff.h"
 #include "terrain/simplify/sa_energy.h"
 #include "terrain/mesh/mesh_io.h"
@@ -182,8 +185,8 @@ TEST(Anneal, TerrainTinHasNoFlipAndKeepsItsArea) {
 }
 
 // Undone moves leave dead nodes in the forest (created, expanded again, their children taken by a
-// later collapse). The annealed model must still save and load, and then refine to full detail and
-// coarsen back like the in-memory one.
+// later collapse). save() leaves them out, so the loader's both-ways link check holds; the loaded
+// model has the same cut and refines to full detail like the in-memory one.
 TEST(Anneal, AnnealedForestSavesLoadsAndStillRefines) {
     for (const SurfaceKind kind : {SurfaceKind::terrain, SurfaceKind::general}) {
         ProgressiveMesh pm(kind == SurfaceKind::terrain ? blanca() : cow(), kind);
@@ -194,6 +197,13 @@ TEST(Anneal, AnnealedForestSavesLoadsAndStillRefines) {
         pm.save(path);
         ProgressiveMesh back = ProgressiveMesh::load(path);
         EXPECT_TRUE(same_mesh(back.current_mesh(), pm.current_mesh()));
+        EXPECT_LT(back.node_count(), pm.node_count());  // the dead nodes stayed out
+        // Saving the loaded model again writes the same bytes (nothing left to drop, same order).
+        const std::string again = ::testing::TempDir() + "/annealed-again.tlpm";
+        back.save(again);
+        std::ifstream fa(path, std::ios::binary), fb(again, std::ios::binary);
+        const std::string a((std::istreambuf_iterator<char>(fa)), {}), b((std::istreambuf_iterator<char>(fb)), {});
+        EXPECT_EQ(a, b);
         // Everything expands back to the original triangles, in both copies.
         for (ProgressiveMesh* m : {&pm, &back}) {
             const Box3 b = m->original().bounds();
