@@ -326,11 +326,19 @@ int run(int argc, char** argv) {
                 continue;
             }
             const QuantizedMeshTile t = decode(tiles.at({id.z, id.x, id.y}));
-            std::vector<Triangle> tris(t.triangle_count());
-            for (size_t k = 0; k < tris.size(); ++k) tris[k] = {t.indices[3 * k], t.indices[3 * k + 1], t.indices[3 * k + 2]};
+            // The data's triangles only: the fill around the data (terrain/tiles/fill.h, a corner at
+            // the fill height; trinidad has no post at exactly 0 m) is no part of the comparison.
+            const std::vector<LonLatH> verts = dequantize(t, id);
+            std::vector<Triangle> tris;
+            for (size_t k = 0; k < t.triangle_count(); ++k) {
+                const Triangle tri{t.indices[3 * k], t.indices[3 * k + 1], t.indices[3 * k + 2]};
+                if (verts[tri[0]].height != kFillHeight && verts[tri[1]].height != kFillHeight &&
+                    verts[tri[2]].height != kFillHeight)
+                    tris.push_back(tri);
+            }
             const GeoRect r = tile_rect(id);
             const double half_quantum = 0.5 / kQuantMax * std::max((r.east - r.west) / grid.dlon, (r.north - r.south) / grid.dlat);
-            const Measured ours = measure(grid, win, dequantize(t, id), tris, half_quantum);
+            const Measured ours = measure(grid, win, verts, tris, half_quantum);
             const auto g0 = std::chrono::steady_clock::now();
             const Greedy gr = greedy_tile(grid, win, model.plane, tris.size());
             greedy_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - g0).count();

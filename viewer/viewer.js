@@ -92,9 +92,9 @@ async function makeProvider(id) {
 // Tile bytes by URL (the URL names the version: the bytes never change under it), oldest out
 // first past the limit, and per version how each tile request was answered.
 const tileStore = { bytes: new Map(), size: 0, limit: 256 << 20 };
-const tileAnswers = new Map();  // version -> { server, memory, late }
+const tileAnswers = new Map();  // version -> { server, memory, late, lateOutside }
 function countAnswer(version, kind) {
-  const a = tileAnswers.get(version) || { server: 0, memory: 0, late: 0 };
+  const a = tileAnswers.get(version) || { server: 0, memory: 0, late: 0, lateOutside: 0 };
   a[kind]++;
   tileAnswers.set(version, a);
 }
@@ -112,7 +112,9 @@ Cesium.Resource.prototype.fetchArrayBuffer = function () {
   if (!promise) return promise;  // throttled: CesiumJS asks again later
   return promise.then((buffer) => {
     if (version !== state.latestVersion) {
-      countAnswer(version, 'late');  // the server answered with a newer tile: do not keep it as this version's
+      // The server answered with a newer tile: do not keep it as this version's. Outside every
+      // refinement box a tile is the same in both versions, so only one under a box is wrong.
+      countAnswer(version, underRefinement(url) ? 'late' : 'lateOutside');
     } else if (buffer) {
       countAnswer(version, 'server');
       tileStore.bytes.set(url, buffer.slice(0));
@@ -126,6 +128,15 @@ Cesium.Resource.prototype.fetchArrayBuffer = function () {
     return buffer;
   });
 };
+
+// True when the tile of a .../{z}/{x}/{y}.terrain URL (TMS, geographic) overlaps a refinement box.
+function underRefinement(url) {
+  const m = url.match(/\/(\d+)\/(\d+)\/(\d+)\.terrain/);
+  if (!m) return true;
+  const size = 180 / 2 ** Number(m[1]);
+  const w = -180 + Number(m[2]) * size, s = -90 + Number(m[3]) * size;
+  return state.refinements.some(({ bbox: [bw, bs, be, bn] }) => w < be && w + size > bw && s < bn && s + size > bs);
+}
 
 function boundsRectangle(b) { return Cesium.Rectangle.fromDegrees(b[0], b[1], b[2], b[3]); }
 
@@ -322,7 +333,7 @@ function updateStats() {
     tilesLoaded: globe.tilesLoaded, rendered: tiles.length, fill, upsampled, standIns, levels: rows,
     triangles: rows.reduce((n, r) => n + r.triangles, 0), maxLevel: rows.length ? rows[rows.length - 1].z : -1,
     mode: state.mode, version: viewer.terrainProvider.version,
-    answers: { ...(tileAnswers.get(viewer.terrainProvider.version) || { server: 0, memory: 0, late: 0 }) },
+    answers: { ...(tileAnswers.get(viewer.terrainProvider.version) || { server: 0, memory: 0, late: 0, lateOutside: 0 }) },
   };
   return state.stats;
 }
@@ -336,7 +347,8 @@ scene.postRender.addEventListener(() => {
     `<tr><td>${r.z}</td><td>${r.tiles}</td><td>${r.triangles}</td><td>${r.server}</td><td>${r.cesium.toFixed(1)} m</td></tr>`).join('');
   const a = st.answers;
   const note = ` · v${st.version} tiles: ${a.server} fetched, ${a.memory} from memory` +
-    (a.late ? `, ${a.late} fetched after the refinement (refined if in the box)` : '');
+    (a.late ? `, ${a.late} fetched after the refinement under its box (refined)` : '') +
+    (a.lateOutside ? `, ${a.lateOutside} fetched after it outside the box (unchanged)` : '');
   const server = st.levels.reduce((n, r) => n + r.tiles, 0);
   $('stats').tFoot.innerHTML = `<tr><td>all</td><td>${server}</td><td>${st.triangles}</td>` +
     `<td colspan="2">${st.tilesLoaded ? 'loaded' : 'loading'}${st.upsampled ? `, ${st.upsampled} upsampled by CesiumJS` : ''}` +

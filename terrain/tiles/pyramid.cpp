@@ -9,6 +9,7 @@
 #include "terrain/pm/region_mesh.h"
 #include "terrain/simplify/anneal.h"
 #include "terrain/tiles/clip.h"
+#include "terrain/tiles/fill.h"
 #include "terrain/tiles/gzip.h"
 #include "terrain/tiles/quantized_mesh.h"
 
@@ -196,6 +197,11 @@ std::vector<TileId> cut_tiles(const Mesh& mesh, const GeoPlane& plane, int z, co
                 buckets[tile_key(x, y)].push_back(f);
     }
 
+    // Both roots are always available (CesiumJS never draws a root it cannot load): one without
+    // data is all fill.
+    if (z == 0)
+        for (uint32_t x = want.start_x; x <= want.end_x; ++x) buckets[tile_key(x, 0)];
+
     std::vector<TileId> written;
     for (const auto& [key, candidates] : buckets) {
         const TileId id{z, uint32_t(key >> 32), uint32_t(key & 0xffffffffu)};
@@ -204,19 +210,28 @@ std::vector<TileId> cut_tiles(const Mesh& mesh, const GeoPlane& plane, int z, co
             for (const TileRange& r : available[z]) listed = listed || r.contains(id);
         if (!listed) continue;
         const ClippedTile clipped = clip_to_rect(geo, mesh.triangles, candidates, tile_rect(id));
-        if (clipped.triangles.empty()) continue;
-        std::vector<LonLatH> verts(clipped.vertices.size());
-        std::vector<Vec3> vnormals(clipped.vertices.size());
+        if (clipped.triangles.empty() && z > 0) continue;
+        std::vector<Vec3> points = clipped.vertices;
+        std::vector<Triangle> triangles = clipped.triangles;
+        const size_t data_vertices = points.size();
+        report.fill_triangles += fill_tile(tile_rect(id), points, triangles, kFillHeight);
+        if (triangles.empty()) continue;
+        std::vector<LonLatH> verts(points.size());
+        std::vector<Vec3> vnormals(points.size());
         for (size_t i = 0; i < verts.size(); ++i) {
-            verts[i] = {clipped.vertices[i].x, clipped.vertices[i].y, clipped.vertices[i].z};
+            verts[i] = {points[i].x, points[i].y, points[i].z};
+            if (i >= data_vertices) {  // fill: the ellipsoid's normal
+                const double lon = points[i].x * kDeg, lat = points[i].y * kDeg;
+                vnormals[i] = {std::cos(lat) * std::cos(lon), std::cos(lat) * std::sin(lon), std::sin(lat)};
+                continue;
+            }
             const Triangle& src = mesh.triangles[clipped.source_triangle[i]];
             const Vec3 w = clipped.weights[i];
             Vec3 n = normals[src[0]] * w.x + normals[src[1]] * w.y + normals[src[2]] * w.z;
             const double len = length(n);
             vnormals[i] = len > 0 ? n * (1.0 / len) : normals[src[0]];
         }
-        std::vector<Triangle> triangles = clipped.triangles;
-        const std::vector<LonLatH> data = verts;
+        const std::vector<LonLatH> data(verts.begin(), verts.begin() + data_vertices);
         merge_coincident_vertices(id, verts, vnormals, triangles);
         QuantizedMeshTile tile = triangles.empty() ? placeholder_tile(id, data) : make_tile(id, verts, triangles, &vnormals);
         tile.has_watermask = true;
@@ -331,6 +346,7 @@ PyramidResult build_pyramid(ProgressiveMesh& pm, const GeoPlane& plane, const Py
         result.available[z] = ranges_of(z, tiles);
         level.swap(up);
     }
+    result.available[0] = {TileRange{0, 0, 0, 1, 0}};  // both roots (the one without data is fill)
 
     std::vector<uint32_t> posts(original.positions.size());
     for (uint32_t i = 0; i < posts.size(); ++i) posts[i] = i;
@@ -347,7 +363,8 @@ PyramidResult build_pyramid(ProgressiveMesh& pm, const GeoPlane& plane, const Py
         report.posts_over = cut.posts_over;
         if (anneal_share > 0 && pm.face_count() >= kMinAnnealFaces && cut.max_error > 0)
             anneal_level(pm, locator, posts, anneal_share, options.anneal_seed + z, report);
-        cut_tiles(pm.current_mesh(), plane, z, bounds, result.available, sink, report);
+        // Level 0 covers the world: the root without data is written too (all fill).
+        cut_tiles(pm.current_mesh(), plane, z, z == 0 ? GeoRect{-180, -90, 180, 90} : bounds, result.available, sink, report);
         result.levels.push_back(report);
     }
     if (options.progress) options.progress(1.0, "tile");

@@ -42,6 +42,7 @@ struct LevelReport {
     size_t posts_over = 0;       // posts above target (0 unless an expansion was refused)
     size_t mesh_triangles = 0;   // the level's global mesh
     size_t tiles = 0, tile_triangles = 0, bytes = 0;  // what was written (gzip bytes)
+    size_t fill_triangles = 0;   // of tile_triangles (before merging), the fill where the data is not (fill.h)
 };
 
 struct PyramidResult {
@@ -55,6 +56,7 @@ struct PyramidResult {
 // watermask, metadata); a server strips what the client did not ask for.
 using TileSink = std::function<void(const TileId&, const std::vector<uint8_t>&)>;
 
+constexpr double kFillHeight = 0;  // metres above the ellipsoid, where a tile has no data (fill.h)
 constexpr size_t kMinAnnealFaces = 32;  // below this a level has too few edges to move
 
 // Cuts `pm` (a terrain progressive mesh in `plane`'s coordinates, in its coarsest state) level by

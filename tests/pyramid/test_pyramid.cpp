@@ -8,6 +8,7 @@
 #include <map>
 
 #include "terrain/ingest/ingest.h"
+#include "terrain/tiles/fill.h"
 #include "terrain/tiles/gzip.h"
 #include "terrain/tiles/quantized_mesh.h"
 #include "terrain/tiles/pyramid.h"
@@ -49,6 +50,10 @@ double surface_height(const QuantizedMeshTile& t, const std::vector<LonLatH>& v,
         if (std::abs(p.lon - lon) <= quantum_lon && std::abs(p.lat - lat) <= quantum_lat) return p.height;
     for (size_t k = 0; k < t.indices.size(); k += 3) {
         const LonLatH &a = v[t.indices[k]], &b = v[t.indices[k + 1]], &c = v[t.indices[k + 2]];
+        // Fill triangles (a corner at the fill height: no sample data here is at exactly 0 m) are
+        // not data: a border post that quantisation puts a hair outside the data would read the
+        // fill's slope down to the ellipsoid.
+        if (a.height == kFillHeight || b.height == kFillHeight || c.height == kFillHeight) continue;
         const Vec3 A{a.lon, a.lat, 0}, B{b.lon, b.lat, 0}, C{c.lon, c.lat, 0}, P{lon, lat, 0};
         const double d = signed_area2_xy(A, B, C);
         const double wa = signed_area2_xy(P, B, C) / d, wb = signed_area2_xy(A, P, C) / d, wc = 1 - wa - wb;
@@ -56,6 +61,16 @@ double surface_height(const QuantizedMeshTile& t, const std::vector<LonLatH>& v,
         if (wa >= eps && wb >= eps && wc >= eps) return wa * a.height + wb * b.height + wc * c.height;
     }
     return NAN;
+}
+
+// Twice the area a tile's triangles cover, in quantised (u, v) units.
+long long covered_area2(const QuantizedMeshTile& t) {
+    long long sum = 0;
+    for (size_t k = 0; k < t.indices.size(); k += 3) {
+        const uint32_t a = t.indices[k], b = t.indices[k + 1], c = t.indices[k + 2];
+        sum += (long long)(t.u[b] - t.u[a]) * (t.v[c] - t.v[a]) - (long long)(t.v[b] - t.v[a]) * (t.u[c] - t.u[a]);
+    }
+    return sum;
 }
 
 // Profile of one edge: (position along it 0..32767, height), sorted.
@@ -171,6 +186,17 @@ TEST(Pyramid, BlancaDemIsCrackFreeAndWithinEveryLevelsError) {
     EXPECT_NEAR(b.pyramid.bounds.west, -105.6108, 0.001);
     EXPECT_NEAR(b.pyramid.bounds.north, 37.7017, 0.001);
     check_pyramid(b);
+    // Every tile covers its whole rectangle, without overlap: the data, and the ellipsoid fill
+    // around it (fill.h); both roots exist, the eastern one all fill.
+    for (const auto& [key, t] : b.tiles)
+        EXPECT_EQ(covered_area2(t), (long long)kQuantMax * kQuantMax * 2)
+            << std::get<0>(key) << "/" << std::get<1>(key) << "/" << std::get<2>(key);
+    ASSERT_TRUE(b.tiles.count({0, 0, 0}) && b.tiles.count({0, 1, 0}));
+    const QuantizedMeshTile& east = b.tiles.at({0, 1, 0});
+    EXPECT_EQ(east.header.min_height, 0.f);
+    EXPECT_EQ(east.header.max_height, 0.f);
+    EXPECT_GE(east.triangle_count(), size_t(2 * kFillSubdivisions * kFillSubdivisions));
+    EXPECT_GT(b.pyramid.levels[0].fill_triangles, 0u);
     // Detail grows with the level and the finest level is far below full resolution.
     for (size_t z = 1; z < b.pyramid.levels.size(); ++z)
         EXPECT_GE(b.pyramid.levels[z].mesh_triangles, b.pyramid.levels[z - 1].mesh_triangles);
