@@ -59,14 +59,26 @@ void expect_intact(const Server& s, const std::string& id) {
 // On disk: a terrain dir holds terrain.json and at most the base/layers its record names.
 void expect_only_referenced_dirs(const Server& s) {
     std::error_code ec;
-    for (const auto& d : fs::directory_iterator(s.data / "terrains", ec)) {
-        const json rec = json::parse(slurp(d.path() / "terrain.json"), nullptr, false);
-        ASSERT_FALSE(rec.is_discarded()) << d.path() << ": terrain.json missing or not JSON";
+    auto allowed_by = [](const fs::path& dir, bool& parsed) {
+        const json rec = json::parse(slurp(dir / "terrain.json"), nullptr, false);
+        parsed = !rec.is_discarded();
         std::set<std::string> allowed = {"terrain.json"};
+        if (!parsed) return allowed;
         if (rec.contains("base") && rec["base"].is_string()) allowed.insert("base-" + rec["base"].get<std::string>());
         for (const json& layer : rec.value("layers", json::array())) allowed.insert("layer-" + layer.value("layer", ""));
-        for (const auto& e : fs::directory_iterator(d.path()))
-            EXPECT_TRUE(allowed.count(e.path().filename().string())) << e.path() << " is not referenced by its record";
+        return allowed;
+    };
+    for (const auto& d : fs::directory_iterator(s.data / "terrains", ec)) {
+        bool parsed = false;
+        std::set<std::string> allowed = allowed_by(d.path(), parsed);
+        ASSERT_TRUE(parsed) << d.path() << ": terrain.json missing or not JSON";
+        for (const auto& e : fs::directory_iterator(d.path())) {
+            const std::string name = e.path().filename().string();
+            // A build re-run after the restart may publish between reading the record and listing
+            // the dir (rename, then the record): read the record once more before calling it an orphan.
+            if (!allowed.count(name)) allowed = allowed_by(d.path(), parsed);
+            EXPECT_TRUE(allowed.count(name)) << e.path() << " is not referenced by its record";
+        }
     }
 }
 
