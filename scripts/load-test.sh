@@ -51,5 +51,5 @@ request = function()
 end
 LUA
 echo "== $(nproc) cores, load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
-wrk -t2 -c"$conns" -d"${secs}s" --latency -s "$work/tiles.lua" "http://127.0.0.1:$port"
+wrk -t"${WRK_THREADS:-2}" -c"$conns" -d"${secs}s" --latency -s "$work/tiles.lua" "http://127.0.0.1:$port"
 curl -s "http://127.0.0.1:$port/metrics" | grep -E '^terrain_(tiles_served_total|tile_cache_requests_total|http_requests_total\{route="tile")'

@@ -193,9 +193,9 @@ BuildSummary build_terrain(BuildContext& ctx) {
     // what refinements add).
     po.min_error = ctx.options.target_error;
     po.anneal_seconds = ctx.options.anneal_seconds;
-    po.progress = [&](double f, const char*) {
+    po.progress = [&](double f, const char* what) {
         check_cancel();
-        ctx.report("tile", 0.5 + 0.45 * f);
+        ctx.report(std::string(what) == "anneal" ? "anneal" : "tile", 0.5 + 0.45 * f);
     };
     const fs::path out = ctx.out_dir;
     const PyramidResult pyramid = build_pyramid(model.pm, model.plane, po, [&](const TileId& id, const std::vector<uint8_t>& b) {

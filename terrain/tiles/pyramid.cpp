@@ -8,6 +8,7 @@
 
 #include "terrain/pm/region_mesh.h"
 #include "terrain/simplify/anneal.h"
+#include "terrain/simplify/sa_energy.h"
 #include "terrain/tiles/clip.h"
 #include "terrain/tiles/fill.h"
 #include "terrain/tiles/gzip.h"
@@ -260,21 +261,28 @@ double max_vertical_error(PostLocator& locator, const std::vector<uint32_t>& pos
 // promises a vertical error at the posts, so the result is kept only when that is lower than the
 // greedy cut's, else every move is undone through the journal.
 void anneal_level(ProgressiveMesh& pm, PostLocator& locator, const std::vector<uint32_t>& posts, double seconds,
-                  uint64_t seed, LevelReport& report) {
+                  uint64_t seed, const std::function<void()>& tick, LevelReport& report) {
     std::vector<ProgressiveMesh::Change> journal;
     struct JournalOff {  // an exception (a cancelled job) must not leave pm pointing at `journal`
         ProgressiveMesh& pm;
         ~JournalOff() { pm.set_journal(nullptr); }
     } off{pm};
     pm.set_journal(&journal);
+    const auto t0 = std::chrono::steady_clock::now();
+    auto since = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+    SaEnergy energy(pm);
     AnnealOptions ao;
     ao.seed = seed;
     ao.max_moves = 0;
-    ao.time_limit = seconds;
+    // The share covers the energy's set-up too (it grows with the posts). On a coarse level of a
+    // large terrain one move re-buckets every post of the triangles it changes (trinidad z 6: ~0.1 s
+    // a move), so the temperature is calibrated on 20 moves, not 200.
+    ao.time_limit = std::max(0.1 * seconds, seconds - since());
+    ao.calibration_moves = 20;
     ao.guard_true_hausdorff = false;  // the guard here is the level's own measure, below
-    const auto t0 = std::chrono::steady_clock::now();
-    const AnnealResult ar = anneal(pm, ao);
-    report.anneal_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (tick) ao.progress = [&](const AnnealProgress&) { tick(); };  // about once a second (a job's cancel check)
+    const AnnealResult ar = anneal(pm, energy, ao);
+    report.anneal_seconds = since();
     report.anneal_moves = ar.moves;
     report.anneal_accepted = ar.accepted;
     pm.set_journal(nullptr);
@@ -361,8 +369,14 @@ PyramidResult build_pyramid(ProgressiveMesh& pm, const GeoPlane& plane, const Py
         const CutStats cut = cut_to_vertical_error(pm, locator, posts, report.target_error);
         report.measured_error = report.greedy_error = cut.max_error;
         report.posts_over = cut.posts_over;
-        if (anneal_share > 0 && pm.face_count() >= kMinAnnealFaces && cut.max_error > 0)
-            anneal_level(pm, locator, posts, anneal_share, options.anneal_seed + z, report);
+        if (anneal_share > 0 && pm.face_count() >= kMinAnnealFaces && cut.max_error > 0) {
+            std::function<void()> tick;
+            if (options.progress) {
+                tick = [&] { options.progress(double(z) / (result.max_zoom + 1), "anneal"); };
+                tick();
+            }
+            anneal_level(pm, locator, posts, anneal_share, options.anneal_seed + z, tick, report);
+        }
         // Level 0 covers the world: the root without data is written too (all fill).
         cut_tiles(pm.current_mesh(), plane, z, z == 0 ? GeoRect{-180, -90, 180, 90} : bounds, result.available, sink, report);
         result.levels.push_back(report);

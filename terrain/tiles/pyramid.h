@@ -28,7 +28,7 @@ struct PyramidOptions {
     // at the posts; the next level is cut (expanded) from it, so levels need not nest.
     double anneal_seconds = 0;
     uint64_t anneal_seed = 1;
-    std::function<void(double fraction, const char* what)> progress;  // may be empty
+    std::function<void(double fraction, const char* what)> progress;  // what: "tile" or "anneal"; may be empty
 };
 
 struct LevelReport {
