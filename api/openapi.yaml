@@ -171,7 +171,7 @@ paths:
         - {name: max_zoom, in: query, schema: {type: integer, minimum: 0, maximum: 24},
            description: 'deepest tile level; default: chosen by the build from the data resolution'}
         - {name: anneal_seconds, in: query, schema: {type: number, minimum: 0, maximum: 3600, default: 2.0},
-           description: 'seconds of simulated annealing, shared equally by the tile levels; 0 disables it.
+           description: 'seconds of simulated annealing, shared by the tile levels (each an equal share of what is left; levels too coarse to move pass theirs on); 0 disables it.
              Each level''s greedy cut (at its vertical error) is annealed at its triangle count and kept
              when that lowers its max vertical error at the posts; the job''s levels list greedy_error_m
              beside measured_error_m and annealed. Finer levels are cut from the annealed coarser ones.'}

@@ -359,8 +359,9 @@ PyramidResult build_pyramid(ProgressiveMesh& pm, const GeoPlane& plane, const Py
     std::vector<uint32_t> posts(original.positions.size());
     for (uint32_t i = 0; i < posts.size(); ++i) posts[i] = i;
     PostLocator locator(pm);
-    // Every level gets the same share of the annealing budget (a level too small to move skips it).
-    const double anneal_share = options.anneal_seconds / (result.max_zoom + 1);
+    // Each level gets an equal share of what is left of the annealing budget, so the time a level
+    // too small to move does not use goes to the finer ones.
+    double anneal_left = options.anneal_seconds;
     for (int z = 0; z <= result.max_zoom; ++z) {
         if (options.progress) options.progress(double(z) / (result.max_zoom + 1), "tile");
         LevelReport report;
@@ -369,6 +370,7 @@ PyramidResult build_pyramid(ProgressiveMesh& pm, const GeoPlane& plane, const Py
         const CutStats cut = cut_to_vertical_error(pm, locator, posts, report.target_error);
         report.measured_error = report.greedy_error = cut.max_error;
         report.posts_over = cut.posts_over;
+        const double anneal_share = anneal_left / (result.max_zoom + 1 - z);
         if (anneal_share > 0 && pm.face_count() >= kMinAnnealFaces && cut.max_error > 0) {
             std::function<void()> tick;
             if (options.progress) {
@@ -376,6 +378,7 @@ PyramidResult build_pyramid(ProgressiveMesh& pm, const GeoPlane& plane, const Py
                 tick();
             }
             anneal_level(pm, locator, posts, anneal_share, options.anneal_seed + z, tick, report);
+            anneal_left = std::max(0.0, anneal_left - report.anneal_seconds);
         }
         // Level 0 covers the world: the root without data is written too (all fill).
         cut_tiles(pm.current_mesh(), plane, z, z == 0 ? GeoRect{-180, -90, 180, 90} : bounds, result.available, sink, report);

@@ -23,8 +23,9 @@ struct PyramidOptions {
     double quality = 1.0;
     double min_error = 0;        // no level is cut finer than this (metres)
     // Simulated annealing of each level's mesh at its greedy size (terrain/simplify/anneal.h),
-    // seconds in all, shared equally by the levels (one with fewer than kMinAnnealFaces triangles
-    // skips its share); 0 keeps the greedy cuts. A level keeps its annealed mesh only when that lowers its max vertical error
+    // seconds in all (energy set-up included), coarse to fine, each level an equal share of what is
+    // left (a level with fewer than kMinAnnealFaces triangles passes its share on); 0 keeps the
+    // greedy cuts. A level keeps its annealed mesh only when that lowers its max vertical error
     // at the posts; the next level is cut (expanded) from it, so levels need not nest.
     double anneal_seconds = 0;
     uint64_t anneal_seed = 1;
