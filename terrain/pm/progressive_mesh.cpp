@@ -1281,6 +1281,52 @@ ProgressiveMesh ProgressiveMesh::load(const std::string& path) {
                 throw std::runtime_error("node " + std::to_string(id) + ": parent " + std::to_string(p) +
                                          " does not list it as a child");
         }
+        // A node's side triangles are the ones its collapse removed: each has one original corner
+        // under child[0], one under child[1] and one outside the node's tree, and no triangle dies
+        // twice. (An expansion rebuilds them from this record; a wrong one makes a split that its
+        // collapse cannot take back.) Subtrees as intervals of a depth-first leaf numbering make
+        // each test O(1).
+        {
+            std::vector<uint32_t> lo(nn), hi(nn);
+            std::vector<std::pair<uint32_t, bool>> stack;
+            uint32_t next = 0;
+            for (uint64_t root = 0; root < nn; ++root) {
+                if (pm.nodes_[root].parent != kNone) continue;
+                stack.push_back({uint32_t(root), false});
+                while (!stack.empty()) {
+                    const auto [x, done] = stack.back();
+                    stack.pop_back();
+                    const CollapseNode& n = pm.nodes_[x];
+                    if (x < nv) {
+                        lo[x] = hi[x] = next++;
+                    } else if (done) {
+                        lo[x] = std::min(lo[n.child[0]], lo[n.child[1]]);
+                        hi[x] = std::max(hi[n.child[0]], hi[n.child[1]]);
+                    } else {
+                        stack.push_back({x, true});
+                        stack.push_back({n.child[0], false});
+                        stack.push_back({n.child[1], false});
+                    }
+                }
+            }
+            auto under = [&](uint32_t leaf, uint32_t node) { return lo[node] <= lo[leaf] && lo[leaf] <= hi[node]; };
+            std::vector<uint8_t> died(nt, 0);
+            for (uint64_t id = nv; id < nn; ++id) {
+                const CollapseNode& n = pm.nodes_[id];
+                for (uint32_t sd : n.side) {
+                    if (sd == kNone) continue;
+                    int in0 = 0, in1 = 0, outside = 0;
+                    for (uint32_t l : pm.orig_.triangles[sd]) {
+                        in0 += under(l, n.child[0]);
+                        in1 += under(l, n.child[1]);
+                        outside += !under(l, uint32_t(id));
+                    }
+                    if (in0 != 1 || in1 != 1 || outside != 1 || died[sd]++)
+                        throw std::runtime_error("node " + std::to_string(id) + ": side triangle " + std::to_string(sd) +
+                                                 " is not one its collapse removed");
+                }
+            }
+        }
         pm.visible_.resize(nn);
         for (uint64_t id = 0; id < nn; ++id) {
             const uint8_t b = r.get<uint8_t>();

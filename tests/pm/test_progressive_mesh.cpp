@@ -582,6 +582,22 @@ TEST(ProgressiveMesh, SaveLoadRoundTripAndCorruptFiles) {
         write_all(bad, cut);
         EXPECT_NE(load_error(bad).find("inconsistent cut"), std::string::npos) << load_error(bad);
     }
+    // a node whose record names a side triangle its collapse did not remove (here another node's):
+    // its expansion could not be taken back, so the loader refuses it
+    {
+        const size_t nv = pm.original().vertex_count(), nt = pm.original().triangles.size();
+        uint32_t a = kNone, b = kNone;
+        for (uint32_t id = uint32_t(nv); id < pm.node_count() && b == kNone; ++id)
+            if (pm.node(id).side[0] != kNone) (a == kNone ? a : b) = id;
+        ASSERT_NE(b, kNone);
+        std::vector<char> side = bytes;
+        const uint32_t other = pm.node(b).side[0];
+        std::memcpy(side.data() + 24 + nv * 24 + nt * 12 + size_t(a) * 60 + 16, &other, 4);
+        const uint32_t crc = uint32_t(crc32(0L, reinterpret_cast<const Bytef*>(side.data()), uInt(side.size() - 4)));
+        std::memcpy(side.data() + side.size() - 4, &crc, 4);
+        write_all(bad, side);
+        EXPECT_NE(load_error(bad).find("is not one its collapse removed"), std::string::npos) << load_error(bad);
+    }
     std::remove(path.c_str());
     std::remove(bad.c_str());
 }
