@@ -60,6 +60,8 @@ for t in "${targets[@]}"; do
       echo "merge $t: $(find "$seeds" -type f | wc -l) files, $(du -sk "$seeds" | cut -f1) KiB in $seeds"
       ;;
     fuzz)
+      # Only this run's finds are copied below (an earlier run's artefacts are already kept or fixed).
+      rm -rf "$build/crashes/$t"
       mkdir -p "$build/work/$t" "$build/crashes/$t"
       log=$build/fuzz-$t.log
       echo "== fuzz $t: ${seconds}s"

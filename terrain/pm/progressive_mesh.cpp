@@ -820,6 +820,7 @@ bool ProgressiveMesh::expand_transaction(uint32_t node) {
                 ok = false;
                 break;
             }
+            ++tx_attempts_;
             blockers.clear();
             if (check_expand(x, &blockers, false)) {
                 size_t pushed = 0;
@@ -952,11 +953,16 @@ void ProgressiveMesh::collect_region(const XYBox& region, std::vector<uint32_t>&
 
 size_t ProgressiveMesh::refine(const XYBox& region, double max_error) {
     const size_t start = expand_ops_;
+    // Work bound for the whole call: a valid forest needs a few expansion attempts per node it
+    // opens; a corrupt one (a loaded file whose records pass every check yet keep blocking each
+    // other) could otherwise spend a transaction budget per node on every pass (55 s for 4,096
+    // vertices, found by fuzzing).
+    const size_t attempt_limit = tx_attempts_ + kTxBudget + 16 * nodes_.size();
     std::vector<uint32_t> work;
-    for (int pass = 0; pass < 64; ++pass) {
+    for (int pass = 0; pass < 64 && tx_attempts_ <= attempt_limit; ++pass) {
         const size_t before = expand_ops_;
         collect_region(region, work);
-        while (!work.empty()) {
+        while (!work.empty() && tx_attempts_ <= attempt_limit) {
             const uint32_t v = work.back();
             work.pop_back();
             if (!visible_[v] || is_leaf(v) || !nodes_[v].leaf_box.intersects(region)) continue;

@@ -139,7 +139,8 @@ public:
     // re-collapses recorded nodes (recollapse, same ids): the parents of visible nodes in the region
     // whose leaf_box touches it, and every node that force_expand opened to make room (flagged,
     // wherever it is). A recollapse that would flip a triangle is tried as a small transaction that
-    // also closes the neighbours' parents; if that does not end valid it is undone.
+    // also closes the neighbours' parents; if that does not end valid it is undone. refine's work
+    // is bounded (2^16 + 16 x nodes expansion attempts per call; a valid forest needs far fewer).
     size_t refine(const XYBox& region, double max_error);
     size_t coarsen(const XYBox& region, double max_error);
 
@@ -240,6 +241,7 @@ private:
     mutable uint32_t q_id_ = kNone, q_leaf_ = kNone;  // the not-yet-created collapse node during a check
     mutable std::array<uint32_t, 2> e_tris_{kNone, kNone}, e_third_{kNone, kNone};
     size_t expand_ops_ = 0, collapse_ops_ = 0;
+    size_t tx_attempts_ = 0;  // expansion attempts inside force_expand transactions, ever (refine's work bound)
     std::vector<Change>* journal_ = nullptr;  // not owned
     void journal(uint32_t node, bool expanded);
     uint32_t next_stamp() const;
