@@ -59,7 +59,9 @@ struct Move {
 class Annealer {
 public:
     Annealer(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& o)
-        : pm_(pm), en_(energy), o_(o), rng_(o.seed), leaf_q_(vertex_quadrics(pm.original())) {}
+        : pm_(pm), en_(energy), o_(o), rng_(o.seed),
+          own_q_(o.leaf_quadrics ? std::vector<Quadric>() : vertex_quadrics(pm.original())),
+          leaf_q_(o.leaf_quadrics ? *o.leaf_quadrics : own_q_) {}
 
     double energy() const { return o_.energy == AnnealEnergy::max ? en_.max_error() : en_.energy(); }
     double field_max() const { return en_.max_error(); }
@@ -343,7 +345,9 @@ private:
     SaEnergy& en_;
     const AnnealOptions& o_;
     std::mt19937_64 rng_;
-    std::vector<Quadric> leaf_q_, node_q_;
+    std::vector<Quadric> own_q_;         // leaf quadrics when the options bring none
+    const std::vector<Quadric>& leaf_q_;
+    std::vector<Quadric> node_q_;
     std::vector<uint8_t> node_q_ok_;
     std::vector<uint32_t> stack_, near_, ring_;
     std::unordered_map<uint32_t, uint32_t> alias_;

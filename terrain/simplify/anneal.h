@@ -26,9 +26,11 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <vector>
 
 #include "terrain/pm/progressive_mesh.h"
 #include "terrain/simplify/greedy.h"
+#include "terrain/simplify/qem.h"
 
 namespace terrain {
 
@@ -73,6 +75,10 @@ struct AnnealOptions {
     bool keep_best = true;       // restore the best state met
     bool guard_true_hausdorff = true;  // measure true Hausdorff before/after; undo all when worse
     std::function<void(const AnnealProgress&)> progress;  // called about once per second
+    // vertex_quadrics(pm.original()) for the collapse proposals, when the caller has them: one that
+    // anneals the same mesh several times (a tile pyramid, level after level) computes them once
+    // (on 5.8 M triangles they cost seconds). Null: computed here.
+    const std::vector<Quadric>* leaf_quadrics = nullptr;
 };
 
 struct AnnealResult {
