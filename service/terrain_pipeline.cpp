@@ -150,18 +150,38 @@ bool same(const Refinement& a, const Refinement& b) {
            a.bbox.e == b.bbox.e && a.bbox.n == b.bbox.n;
 }
 
+// Back to the build's mesh, with no refinement applied.
+void reset_to_build(LiveTerrain& live) {
+    live.pm.set_journal(nullptr);
+    live.pm = live.model->pm;
+    live.locator.emplace(live.pm);
+    live.applied.clear();
+}
+
+// Undoes what a failed refinement did; when even that fails (a CorruptForest: the stored forest
+// contradicts itself), starts again from the build so the next request sees a consistent mesh.
+void take_back(LiveTerrain& live) {
+    live.pm.set_journal(nullptr);
+    try {
+        live.pm.undo(live.journal, 0);
+    } catch (const CorruptForest&) {
+        reset_to_build(live);
+    }
+}
+
 // Brings live.pm to exactly `wanted` applied in order: extends the applied list when it is a
 // prefix of `wanted`, else (a refinement was removed or replaced) starts again from the build.
 void bring_to(LiveTerrain& live, const std::vector<Refinement>& wanted) {
     bool prefix = live.applied.size() <= wanted.size();
     for (size_t i = 0; prefix && i < live.applied.size(); ++i) prefix = same(live.applied[i], wanted[i]);
-    if (!prefix) {
-        live.pm = live.model->pm;
-        live.locator.emplace(live.pm);
-        live.applied.clear();
-    }
+    if (!prefix) reset_to_build(live);
     for (size_t i = live.applied.size(); i < wanted.size(); ++i) {
-        refine_box(live, wanted[i].bbox, wanted[i].max_error);
+        try {
+            refine_box(live, wanted[i].bbox, wanted[i].max_error);
+        } catch (const CorruptForest&) {
+            reset_to_build(live);
+            throw;
+        }
         live.applied.push_back(wanted[i]);
     }
 }
@@ -246,9 +266,11 @@ api::MeshResponse mesh_of_box(const TerrainView& terrain, const api::MeshQuery& 
         live->pm.set_journal(&live->journal);
         try {
             measured = refine_box(*live, q.bbox, q.max_error);
+        } catch (const CorruptForest&) {
+            reset_to_build(*live);  // the journal's steps cannot all be taken back either
+            throw;
         } catch (...) {
-            live->pm.set_journal(nullptr);
-            live->pm.undo(live->journal, 0);
+            take_back(*live);
             throw;
         }
         live->pm.set_journal(nullptr);
@@ -312,9 +334,11 @@ void refine_terrain(const RefineContext& ctx) {
     live->pm.set_journal(&live->journal);
     try {
         refine_box(*live, last.bbox, last.max_error);
+    } catch (const CorruptForest&) {
+        reset_to_build(*live);  // the journal's steps cannot all be taken back either
+        throw;
     } catch (...) {
-        live->pm.set_journal(nullptr);
-        live->pm.undo(live->journal, 0);
+        take_back(*live);
         throw;
     }
     live->pm.set_journal(nullptr);

@@ -732,13 +732,13 @@ void ProgressiveMesh::undo(std::vector<Change>& journal, size_t from) {
         if (journal[i].expanded) {
             if (check_collapse(nodes_[p].child[0], nodes_[p].child[1], p, false, false)) {
                 journal_ = saved;
-                throw std::logic_error("progressive mesh: cannot undo the expansion of node " + std::to_string(p));
+                throw CorruptForest("progressive mesh: cannot undo the expansion of node " + std::to_string(p));
             }
             apply_collapse(nodes_[p].child[0], nodes_[p].child[1], p);
         } else {
             if (check_expand(p, nullptr, false)) {
                 journal_ = saved;
-                throw std::logic_error("progressive mesh: cannot undo the collapse into node " + std::to_string(p));
+                throw CorruptForest("progressive mesh: cannot undo the collapse into node " + std::to_string(p));
             }
             apply_expand(p);
         }
@@ -859,7 +859,7 @@ bool ProgressiveMesh::expand_transaction(uint32_t node) {
         for (auto it = log.rbegin(); it != log.rend(); ++it) {
             const uint32_t p = *it;
             if (check_collapse(nodes_[p].child[0], nodes_[p].child[1], p, false, false))
-                throw std::logic_error("progressive mesh: cannot undo an expansion");
+                throw CorruptForest("progressive mesh: cannot undo the expansion of node " + std::to_string(p) + " (corrupt forest)");
             apply_collapse(nodes_[p].child[0], nodes_[p].child[1], p);
         }
     } else {
@@ -1117,7 +1117,7 @@ size_t ProgressiveMesh::coarsen_transaction(const std::vector<uint32_t>& candida
                 if (visible_[p] && collapse_error(p) > limit) ok = false;
         if (!ok)
             for (auto it = log.rbegin(); it != log.rend(); ++it) {
-                if (check_expand(*it, nullptr, false)) throw std::logic_error("progressive mesh: cannot undo a collapse");
+                if (check_expand(*it, nullptr, false)) throw CorruptForest("progressive mesh: cannot undo a collapse (corrupt forest)");
                 apply_expand(*it);
             }
         else

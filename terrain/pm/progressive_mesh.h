@@ -19,6 +19,7 @@
 
 #include <array>
 #include <cstdint>
+#include <stdexcept>
 #include <span>
 #include <string>
 #include <vector>
@@ -31,6 +32,13 @@ namespace terrain {
 // removed when it lies on the straight border line between its border neighbours (no post may
 // fall outside the mesh). general: a closed or bordered manifold; no face normal may flip.
 enum class SurfaceKind : uint8_t { terrain, general };
+
+// Thrown when an operation finds that a step cannot be taken back, which a forest built by these
+// operations never does: only a loaded file whose records pass every check of load() and still
+// contradict each other. The mesh is then in an undefined state and must be dropped (reload it).
+struct CorruptForest : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
 
 struct XYBox {
     double min_x, min_y, max_x, max_y;
@@ -161,7 +169,7 @@ public:
     void set_journal(std::vector<Change>* journal) { journal_ = journal; }
     // Reverts entries [from, end) of `journal` in reverse order and erases them: each is the exact
     // inverse of a state change that happened, so it is always legal (checked topologically; a
-    // failure throws std::logic_error). A collapse that created a node is undone by expanding it:
+    // failure throws CorruptForest). A collapse that created a node is undone by expanding it:
     // the node stays in the forest, invisible.
     void undo(std::vector<Change>& journal, size_t from);
 

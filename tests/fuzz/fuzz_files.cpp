@@ -141,11 +141,17 @@ int pm(const uint8_t* data, size_t size) {
         XYBox all{INFINITY, INFINITY, -INFINITY, -INFINITY};
         for (const Vec3& v : o.positions)
             all = {std::min(all.min_x, v.x), std::min(all.min_y, v.y), std::max(all.max_x, v.x), std::max(all.max_y, v.y)};
-        p.refine(all, 0);
-        const Mesh fine = p.current_mesh();
-        require(validate_manifold(fine).empty(), "PM: refining a loaded mesh broke the manifold");
-        p.coarsen(all, 1e300);
-        require(validate_manifold(p.current_mesh()).empty(), "PM: coarsening a loaded mesh broke the manifold");
+        // A forest whose records contradict each other in a way load() cannot see must be reported
+        // as CorruptForest (the service then drops the mesh), never crash or loop.
+        try {
+            p.refine(all, 0);
+            const Mesh fine = p.current_mesh();
+            require(validate_manifold(fine).empty(), "PM: refining a loaded mesh broke the manifold");
+            p.coarsen(all, 1e300);
+            require(validate_manifold(p.current_mesh()).empty(), "PM: coarsening a loaded mesh broke the manifold");
+        } catch (const CorruptForest&) {
+            return 0;
+        }
     }
     return 1;
 }
