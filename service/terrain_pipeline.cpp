@@ -158,14 +158,28 @@ void reset_to_build(LiveTerrain& live) {
     live.applied.clear();
 }
 
-// Undoes what a failed refinement did; when even that fails (a CorruptForest: the stored forest
-// contradicts itself), starts again from the build so the next request sees a consistent mesh.
-void take_back(LiveTerrain& live) {
-    live.pm.set_journal(nullptr);
+// refine_box with every change recorded in live.journal (cleared first), so the caller can re-cut
+// or undo exactly what changed. On failure the changes are undone; when that is impossible (a
+// CorruptForest: the stored forest contradicts itself) the mesh starts again from the build, so
+// the next request sees a consistent mesh.
+double refine_journaled(LiveTerrain& live, const api::Bbox& box, double max_error) {
+    live.journal.clear();
+    live.pm.set_journal(&live.journal);
     try {
-        live.pm.undo(live.journal, 0);
+        const double measured = refine_box(live, box, max_error);
+        live.pm.set_journal(nullptr);
+        return measured;
     } catch (const CorruptForest&) {
         reset_to_build(live);
+        throw;
+    } catch (...) {
+        live.pm.set_journal(nullptr);
+        try {
+            live.pm.undo(live.journal, 0);
+        } catch (const CorruptForest&) {
+            reset_to_build(live);
+        }
+        throw;
     }
 }
 
@@ -262,18 +276,7 @@ api::MeshResponse mesh_of_box(const TerrainView& terrain, const api::MeshQuery& 
     double measured = 0;
     {
         std::lock_guard<std::mutex> lock(live->mu);
-        live->journal.clear();
-        live->pm.set_journal(&live->journal);
-        try {
-            measured = refine_box(*live, q.bbox, q.max_error);
-        } catch (const CorruptForest&) {
-            reset_to_build(*live);  // the journal's steps cannot all be taken back either
-            throw;
-        } catch (...) {
-            take_back(*live);
-            throw;
-        }
-        live->pm.set_journal(nullptr);
+        measured = refine_journaled(*live, q.bbox, q.max_error);
         const Mesh mesh = region_mesh(live->pm, plane_box(model, q.bbox));
         const std::vector<Vec3> geo = model.plane.reverse(mesh.positions);
         std::vector<uint32_t> index(mesh.positions.size(), UINT32_MAX);
@@ -330,18 +333,7 @@ void refine_terrain(const RefineContext& ctx) {
     // Where did the surface change? Every expansion retriangulates one star (the journal holds
     // its bounds); blocked trees may open neighbours just outside the box, so this can reach past
     // it. Re-cut every max-zoom tile those areas touch, and no other.
-    live->journal.clear();
-    live->pm.set_journal(&live->journal);
-    try {
-        refine_box(*live, last.bbox, last.max_error);
-    } catch (const CorruptForest&) {
-        reset_to_build(*live);  // the journal's steps cannot all be taken back either
-        throw;
-    } catch (...) {
-        take_back(*live);
-        throw;
-    }
-    live->pm.set_journal(nullptr);
+    refine_journaled(*live, last.bbox, last.max_error);
     live->applied.push_back(last);
     XYBox area{INFINITY, INFINITY, -INFINITY, -INFINITY};
     for (const ProgressiveMesh::Change& c : live->journal)

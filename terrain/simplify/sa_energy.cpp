@@ -326,9 +326,10 @@ void SaEnergy::recompute_all() {
         std::fill(head_.begin(), head_.end(), kNone);
         std::fill(next_.begin(), next_.end(), kNone);
         // Each post goes to the alive triangle that holds it most deeply in xy (as locate() picks),
-        // found by scanning the posts in every triangle's xy box through the region grid: about
-        // two box hits per post in all, where a walk per post from its representative costs rings
-        // that grow with the collapsed area. A post no triangle holds (none in a valid TIN) walks.
+        // found by scanning the posts in every triangle's xy box through the region grid (a post
+        // is hit by each box that covers it: a few on a fine cut, more under long coarse triangles),
+        // where a walk per post from its representative costs rings that grow with the collapsed
+        // area (blanca's 16.9 k-triangle level: 4.3 s walking, 0.12 s scanning). A post no triangle holds (none in a valid TIN) walks.
         // (The bucket update after an operation keeps the first holder; ties only arise on shared
         // edges, where both triangles give the post the same height.)
         const Mesh& m = pm_.original();

@@ -261,7 +261,7 @@ double max_vertical_error(PostLocator& locator, const std::vector<uint32_t>& pos
 // promises a vertical error at the posts, so the result is kept only when that is lower than the
 // greedy cut's, else every move is undone through the journal.
 void anneal_level(ProgressiveMesh& pm, PostLocator& locator, const std::vector<uint32_t>& posts, double seconds,
-                  uint64_t seed, const std::vector<Quadric>& quadrics, const std::function<void()>& tick,
+                  uint64_t seed, std::vector<Quadric>& quadrics, const std::function<void()>& tick,
                   LevelReport& report) {
     std::vector<ProgressiveMesh::Change> journal;
     struct JournalOff {  // an exception (a cancelled job) must not leave pm pointing at `journal`
@@ -271,11 +271,12 @@ void anneal_level(ProgressiveMesh& pm, PostLocator& locator, const std::vector<u
     pm.set_journal(&journal);
     const auto t0 = std::chrono::steady_clock::now();
     auto since = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+    if (quadrics.empty()) quadrics = vertex_quadrics(pm.original());  // once, for every level
     SaEnergy energy(pm);
     AnnealOptions ao;
     ao.seed = seed;
     ao.max_moves = 0;
-    // The share covers the energy's set-up too (it grows with the posts). On a coarse level of a
+    // The share covers the set-up too (it grows with the posts). On a coarse level of a
     // large terrain one move re-buckets every post of the triangles it changes (trinidad z 6: ~0.1 s
     // a move), so the temperature is calibrated on 20 moves, not 200.
     ao.time_limit = std::max({0.01, 0.1 * seconds, seconds - since()});
@@ -364,7 +365,7 @@ PyramidResult build_pyramid(ProgressiveMesh& pm, const GeoPlane& plane, const Py
     // Each level gets an equal share of what is left of the annealing budget, so the time a level
     // too small to move does not use goes to the finer ones.
     double anneal_left = options.anneal_seconds;
-    std::vector<Quadric> leaf_quadrics;  // the annealer's, computed once for all the levels
+    std::vector<Quadric> leaf_quadrics;  // the annealer's, computed by the first level that anneals
     for (int z = 0; z <= result.max_zoom; ++z) {
         if (options.progress) options.progress(double(z) / (result.max_zoom + 1), "tile");
         LevelReport report;
@@ -380,12 +381,7 @@ PyramidResult build_pyramid(ProgressiveMesh& pm, const GeoPlane& plane, const Py
                 tick = [&] { options.progress(double(z) / (result.max_zoom + 1), "anneal"); };
                 tick();
             }
-            const auto t0 = std::chrono::steady_clock::now();
-            if (leaf_quadrics.empty()) leaf_quadrics = vertex_quadrics(original);
-            const double quadric_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            anneal_level(pm, locator, posts, std::max(0.0, anneal_share - quadric_s), options.anneal_seed + z,
-                         leaf_quadrics, tick, report);
-            report.anneal_seconds += quadric_s;
+            anneal_level(pm, locator, posts, anneal_share, options.anneal_seed + z, leaf_quadrics, tick, report);
             anneal_left = std::max(0.0, anneal_left - report.anneal_seconds);
         }
         // Level 0 covers the world: the root without data is written too (all fill).
