@@ -7,9 +7,11 @@
 // a message: interrupted builds either finish after a restart or are reported failed.
 // Also: --max-job-memory on a raster (points known only after ingest) fails the job clearly.
 // TERRAIN_CRASH_CYCLES overrides the cycle count (the sanitizer build uses fewer: see CMakeLists).
+#include <chrono>
 #include <cstdlib>
 #include <map>
 #include <random>
+#include <thread>
 
 #include "tests/integration/server_harness.h"
 
@@ -74,10 +76,16 @@ void expect_only_referenced_dirs(const Server& s) {
         ASSERT_TRUE(parsed) << d.path() << ": terrain.json missing or not JSON";
         for (const auto& e : fs::directory_iterator(d.path())) {
             const std::string name = e.path().filename().string();
-            // A build re-run after the restart may publish between reading the record and listing
-            // the dir (rename, then the record): read the record once more before calling it an orphan.
-            if (!allowed.count(name)) allowed = allowed_by(d.path(), parsed);
-            EXPECT_TRUE(allowed.count(name)) << e.path() << " is not referenced by its record";
+            // A build re-run after the restart writes a .tmp- dir, renames it to base-<id>, then
+            // writes the record. Such an entry is work in progress, not an orphan, if it is gone or
+            // referenced once that build ends; recovery has already swept what the crash left, so an
+            // entry still unreferenced after 30 s is one it missed.
+            const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+            while (!allowed.count(name) && fs::exists(e.path(), ec) && std::chrono::steady_clock::now() < deadline) {
+                std::this_thread::sleep_for(std::chrono::milliseconds(20));
+                allowed = allowed_by(d.path(), parsed);
+            }
+            EXPECT_TRUE(allowed.count(name) || !fs::exists(e.path(), ec)) << e.path() << " is not referenced by its record";
         }
     }
 }
