@@ -11,6 +11,7 @@
 #include <cmath>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <random>
 #include <stdexcept>
 
@@ -75,9 +76,11 @@ const BunnyState& bunny() {
 void BM_BunnyCollapse(benchmark::State& state) {
     const BunnyState& b = bunny();
     size_t ops = 0;
+    std::optional<ProgressiveMesh> copy;  // destroyed and made again outside the timing
     for (auto _ : state) {
         state.PauseTiming();
-        ProgressiveMesh pm = *b.full;
+        copy.emplace(*b.full);
+        ProgressiveMesh& pm = *copy;
         state.ResumeTiming();
         for (const auto& [from, to] : b.sequence) ops += pm.collapse(from, to) != kNone;
         benchmark::DoNotOptimize(pm.face_count());
@@ -91,9 +94,11 @@ BENCHMARK(BM_BunnyCollapse)->Unit(benchmark::kMillisecond);
 void BM_BunnyExpandReverse(benchmark::State& state) {
     const BunnyState& b = bunny();
     size_t ops = 0;
+    std::optional<ProgressiveMesh> copy;
     for (auto _ : state) {
         state.PauseTiming();
-        ProgressiveMesh pm = *b.coarse;
+        copy.emplace(*b.coarse);
+        ProgressiveMesh& pm = *copy;
         state.ResumeTiming();
         for (uint32_t id = uint32_t(pm.node_count()); id-- > pm.original().vertex_count();)
             ops += pm.expand(id);
@@ -108,9 +113,11 @@ void BM_BunnyExpandRandomOrder(benchmark::State& state) {
     size_t ops = 0, forced = 0;
     std::mt19937_64 rng(5);
     std::vector<uint32_t> todo;
+    std::optional<ProgressiveMesh> copy;
     for (auto _ : state) {
         state.PauseTiming();
-        ProgressiveMesh pm = *b.coarse;
+        copy.emplace(*b.coarse);
+        ProgressiveMesh& pm = *copy;
         state.ResumeTiming();
         // random visible collapse points; a refused one is retried later (or force-expanded once the
         // queue only holds refused ones)

@@ -81,7 +81,26 @@ ProgressiveMesh::ProgressiveMesh(Mesh original, SurfaceKind kind) : orig_(std::m
     build_grid();
 }
 
+// The per-node arrays get room for a whole forest (2n - 1 nodes) at once, then half as much again
+// when undone nodes outgrow it: a new mesh or a copy (whose vectors have no spare capacity) would
+// otherwise reallocate, copy and page-fault every array about log2(n) times during its first
+// simplification, a fifth of the time of a collapse on the bunny.
+void ProgressiveMesh::reserve_nodes(size_t n) {
+    if (nodes_.capacity() >= n) return;
+    const size_t cap = std::max({n, 2 * orig_.positions.size(), nodes_.capacity() + nodes_.capacity() / 2});
+    nodes_.reserve(cap);
+    parent_.reserve(cap);
+    npos_.reserve(cap);
+    visible_.reserve(cap);
+    vis_pos_.reserve(cap);
+    stars_.reserve(cap);
+    err_valid_.reserve(cap);
+    forced_.reserve(cap);
+    ns_.reserve(cap + 1);
+}
+
 void ProgressiveMesh::grow_node_arrays(size_t n) {
+    reserve_nodes(n);
     if (visible_.size() < n) visible_.resize(n, 0);
     if (vis_pos_.size() < n) vis_pos_.resize(n, kNone);
     if (stars_.size() < n) stars_.resize(n);
@@ -91,8 +110,7 @@ void ProgressiveMesh::grow_node_arrays(size_t n) {
 }
 
 void ProgressiveMesh::ensure_scratch(size_t n) const {
-    if (ns_.size() >= n) return;
-    ns_.resize(std::max(n, ns_.size() * 3 / 2));
+    if (ns_.size() < n) ns_.resize(n);  // within the capacity reserve_nodes() gave it
 }
 
 uint32_t ProgressiveMesh::next_stamp() const {
@@ -635,6 +653,7 @@ std::string ProgressiveMesh::why_not_recollapse(uint32_t p) const {
 
 void ProgressiveMesh::apply_collapse(uint32_t from, uint32_t to, uint32_t q) {
     if (q == nodes_.size()) {
+        reserve_nodes(q + 2);
         nodes_.emplace_back();
         parent_.push_back(kNone);
         npos_.push_back(npos_[to]);

@@ -254,6 +254,7 @@ private:
     void journal(uint32_t node, bool expanded);
     uint32_t next_stamp() const;
     void ensure_scratch(size_t n) const;
+    void reserve_nodes(size_t n);
     uint32_t leaf_of(uint32_t c) const { return c == q_id_ ? q_leaf_ : nodes_[c].position_leaf; }
     Vec3 pos_of(uint32_t c) const { return c == q_id_ ? npos_[q_src_] : npos_[c]; }
     mutable uint32_t q_src_ = 0;  // `to` of the collapse under check (q carries its position)
