@@ -280,6 +280,18 @@ void BM_TerrainRefineBox(benchmark::State& state) {
 }
 BENCHMARK(BM_TerrainRefineBox)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
+// Construction of the progressive mesh (manifold validation, stars, region grid) of the 3x
+// upsampled blanca TIN (806 k vertices, 1.6 M triangles), per input triangle: every build pays it.
+void BM_TerrainConstruct(benchmark::State& state) {
+    static const Mesh m = tin(upsample(read_asc(data_file("dem/blanca.asc", "../samples/blanca.asc")), 3));
+    for (auto _ : state) {
+        ProgressiveMesh pm(m, SurfaceKind::terrain);
+        benchmark::DoNotOptimize(pm.face_count());
+    }
+    state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(m.face_count()));
+}
+BENCHMARK(BM_TerrainConstruct)->Unit(benchmark::kMillisecond);
+
 }  // namespace
 
 BENCHMARK_MAIN();

@@ -71,6 +71,7 @@ ProgressiveMesh::ProgressiveMesh(Mesh original, SurfaceKind kind) : orig_(std::m
     if (kind_ == SurfaceKind::terrain && count_non_ccw_xy(orig_) != 0)
         throw std::invalid_argument("progressive mesh: terrain input has triangles that are not counter-clockwise in xy");
     const uint32_t n = uint32_t(orig_.positions.size());
+    reserve_nodes(n + 1);
     nodes_.resize(n);
     for (uint32_t v = 0; v < n; ++v) {
         nodes_[v].position_leaf = v;

@@ -1,5 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
+#include <map>
+#include <random>
+#include <set>
+
 #include "terrain/mesh/mesh.h"
 #include "terrain/mesh/mesh_io.h"
 
@@ -39,4 +45,61 @@ TEST(Mesh, CompactDropsUnusedVertices) {
     ASSERT_EQ(c.vertex_count(), 3u);
     EXPECT_EQ(c.triangles[0], (Triangle{0, 1, 2}));
     EXPECT_EQ(c.positions[0].x, 0.0);
+}
+
+namespace {
+
+// The straightforward in-order scan with hash sets that validate_manifold() must agree with,
+// message for message (it sorts instead, for speed).
+std::string validate_by_scan(const Mesh& mesh) {
+    const size_t n = mesh.positions.size();
+    std::set<std::array<uint32_t, 3>> faces;
+    std::set<std::pair<uint32_t, uint32_t>> directed;
+    for (size_t f = 0; f < mesh.triangles.size(); ++f) {
+        const Triangle& t = mesh.triangles[f];
+        for (uint32_t v : t)
+            if (v >= n) return "triangle " + std::to_string(f) + " has vertex index out of range";
+        if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) return "triangle " + std::to_string(f) + " repeats a vertex";
+        Triangle s = t;
+        std::sort(s.begin(), s.end());
+        if (!faces.insert(s).second)
+            return "duplicate face " + std::to_string(s[0]) + "," + std::to_string(s[1]) + "," + std::to_string(s[2]);
+        for (int i = 0; i < 3; ++i)
+            if (!directed.insert({t[i], t[(i + 1) % 3]}).second)
+                return "directed edge " + std::to_string(t[i]) + "->" + std::to_string(t[(i + 1) % 3]) +
+                       " used twice (non-manifold or inconsistent orientation)";
+    }
+    return {};
+}
+
+}  // namespace
+
+// Property: on the cow with 1-3 random defects (a face repeated in another rotation, a flipped
+// face, an index out of range, a repeated vertex, a face reusing a directed edge), at random
+// places, the sorting validator names the same first problem as an in-order scan.
+TEST(Mesh, ValidateNamesTheFirstProblemAsAnInOrderScanWould) {
+    const Mesh cow = read_mesh(TERRAIN_TEST_DATA "/cgal_cow.off");
+    std::mt19937 rng(20261214);
+    std::map<std::string, int> kinds;
+    for (int round = 0; round < 300; ++round) {
+        Mesh m = cow;
+        const int defects = 1 + int(rng() % 3);
+        for (int d = 0; d < defects; ++d) {
+            const size_t f = rng() % m.triangles.size(), g = rng() % m.triangles.size();
+            Triangle& t = m.triangles[f];
+            switch (rng() % 5) {
+                case 0: m.triangles[g] = {t[1], t[2], t[0]}; break;
+                case 1: std::swap(t[0], t[1]); break;
+                case 2: t[rng() % 3] = uint32_t(m.positions.size() + rng() % 3); break;
+                case 3: t[2] = t[0]; break;
+                case 4: m.triangles[g] = {t[0], t[1], uint32_t(rng() % m.positions.size())}; break;
+            }
+        }
+        const std::string want = validate_by_scan(m);
+        ASSERT_EQ(validate_manifold(m), want) << "round " << round;
+        for (const char* kind : {"out of range", "repeats a vertex", "duplicate face", "used twice"})
+            if (want.find(kind) != std::string::npos) ++kinds[kind];
+    }
+    EXPECT_EQ(validate_manifold(cow), "");
+    EXPECT_EQ(kinds.size(), 4u) << "the defects should reach every kind of message";
 }
