@@ -448,7 +448,7 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
     ensure_scratch(nn + 1);
     // one-ring of `from` with the number of triangles on each edge from-x
     const uint32_t sa = next_stamp();
-    nbr_a_.clear();
+    size_t na = 0;  // distinct neighbours of `from`
     int ne = 0;
     for (uint32_t t : sf) {
         const auto& cc = cur_[t];
@@ -456,7 +456,7 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
         uint32_t third = kNone;
         for (uint32_t c : cc)
             if (c != from) {
-                if (ns_[c].mark_a != sa) ns_[c].mark_a = sa, ns_[c].cnt_a = 0, nbr_a_.push_back(c);
+                if (ns_[c].mark_a != sa) ns_[c].mark_a = sa, ns_[c].cnt_a = 0, ++na;
                 if (ns_[c].cnt_a < 255) ++ns_[c].cnt_a;
                 if (c == to) has_to = true;
                 else third = c;
@@ -473,30 +473,32 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
     if (ne == 2 && e_third_[0] == e_third_[1]) return "non-manifold edge";
     // link condition: the common neighbours of from and to are exactly the edge's third corners
     const uint32_t sb = next_stamp();
-    nbr_b_.clear();
+    size_t nb = 0;  // distinct neighbours of `to`
     int common = 0;
     for (uint32_t t : st)
         for (uint32_t c : cur_[t])
             if (c != to) {
                 if (ns_[c].mark_b != sb) {
-                    ns_[c].mark_b = sb, ns_[c].cnt_b = 0, nbr_b_.push_back(c);
+                    ns_[c].mark_b = sb, ns_[c].cnt_b = 0, ++nb;
                     if (c != from && ns_[c].mark_a == sa) ++common;
                 }
                 if (ns_[c].cnt_b < 255) ++ns_[c].cnt_b;
             }
     if (common != ne) return "link condition";
-    bool from_border = false, to_border = false;
-    uint32_t border_nb[3] = {kNone, kNone, kNone};
-    int nborder = 0;
-    for (uint32_t x : nbr_a_)
-        if (ns_[x].cnt_a == 1) {
-            from_border = true;
-            if (nborder < 3) border_nb[nborder] = x;
-            ++nborder;
-        }
-    for (uint32_t x : nbr_b_) to_border |= ns_[x].cnt_b == 1;
+    // The current mesh is manifold (every operation checks its fans), so a star is one fan: a vertex
+    // is on the border exactly when it has more neighbours than triangles (an open fan).
+    const bool from_border = na > sf.size(), to_border = nb > st.size();
     if (ne == 2 && from_border && to_border) return "interior edge between border vertices (would pinch)";
     if (border_rule && kind_ == SurfaceKind::terrain && from_border) {
+        // the neighbours on a single triangle of the star are its border neighbours
+        uint32_t border_nb[3] = {kNone, kNone, kNone};
+        int nborder = 0;
+        for (uint32_t t : sf)
+            for (uint32_t c : cur_[t])
+                if (c != from && ns_[c].cnt_a == 1) {
+                    if (nborder < 3) border_nb[nborder] = c;
+                    ++nborder;
+                }
         if (ne != 1) return "border vertex would leave the border";
         if (nborder != 2) return "non-manifold border vertex";
         const uint32_t w = border_nb[0] == to ? border_nb[1] : border_nb[0];
@@ -519,20 +521,22 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
     q_id_ = q;
     q_leaf_ = nodes_[to].position_leaf;
     q_src_ = to;
-    scratch_.clear();
+    scratch_.resize(sf.size() + st.size());  // written in place: push_back does not inline here
+    size_t ns = 0;
     const char* why = nullptr;
     for (uint32_t t : sf) {
         if (t == e_tris_[0] || t == e_tris_[1]) continue;
-        ScratchTri s{t, cur_[t], 0};
+        ScratchTri& s = scratch_[ns++];
+        s = {t, cur_[t], 0};
         s.c[corner_index(s.c, from)] = q;
-        scratch_.push_back(s);
     }
     for (uint32_t t : st) {
         if (t == e_tris_[0] || t == e_tris_[1]) continue;
-        ScratchTri s{t, cur_[t], 1};
+        ScratchTri& s = scratch_[ns++];
+        s = {t, cur_[t], 1};
         s.c[corner_index(s.c, to)] = q;
-        scratch_.push_back(s);
     }
+    scratch_.resize(ns);
     int links = 0;
     why = check_fan(q, links);
     if (!why && links > 1) why = "non-manifold vertex";

@@ -244,7 +244,7 @@ private:
         uint8_t cnt_a = 0, cnt_b = 0;
     };
     mutable std::vector<NodeScratch> ns_;
-    mutable std::vector<uint32_t> nbr_a_, nbr_b_, tmp_, tmp2_;
+    mutable std::vector<uint32_t> tmp_, tmp2_;
     mutable uint32_t stamp_ = 0;
     mutable uint32_t q_id_ = kNone, q_leaf_ = kNone;  // the not-yet-created collapse node during a check
     mutable std::array<uint32_t, 2> e_tris_{kNone, kNone}, e_third_{kNone, kNone};
