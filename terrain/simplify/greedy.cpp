@@ -57,6 +57,7 @@ public:
                 rescanned = true;
                 continue;
             }
+            if (heap_.size() > 2 * pm_.face_count() + 4096) drop_stale();
             std::pop_heap(heap_.begin(), heap_.end(), after);
             const Entry e = heap_.back();
             heap_.pop_back();
@@ -133,6 +134,18 @@ private:
         if (best.from != e.from) return;  // e was already the second choice
         heap_.push_back(other);
         std::push_heap(heap_.begin(), heap_.end(), after);
+    }
+
+    // Lazy invalidation leaves an entry behind for every edge a collapse removes (nine in ten pops
+    // on the bunny were such entries): once the heap holds over two entries per face (a mesh has
+    // about 1.5 edges per face, each queued once), a linear pass drops them (an endpoint gone) and
+    // re-heapifies. Between two fill_all() nodes only disappear,
+    // so a dropped entry is one a pop would have skipped: the pop order is unchanged.
+    void drop_stale() {
+        heap_.erase(std::remove_if(heap_.begin(), heap_.end(),
+                                   [&](const Entry& e) { return !pm_.is_visible(e.from) || !pm_.is_visible(e.to); }),
+                    heap_.end());
+        std::make_heap(heap_.begin(), heap_.end(), after);
     }
 
     // Every directed edge of the current mesh, heapified once.
