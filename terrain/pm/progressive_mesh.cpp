@@ -85,7 +85,7 @@ ProgressiveMesh::ProgressiveMesh(Mesh original, SurfaceKind kind) : orig_(std::m
 // The per-node arrays get room for a whole forest (2n - 1 nodes) at once, then half as much again
 // when undone nodes outgrow it: a new mesh or a copy (whose vectors have no spare capacity) would
 // otherwise reallocate, copy and page-fault every array about log2(n) times during its first
-// simplification, a fifth of the time of a collapse on the bunny.
+// simplification (with this, bunny collapses went from 320 k/s to 545 k/s in bench_pm).
 void ProgressiveMesh::reserve_nodes(size_t n) {
     if (nodes_.capacity() >= n) return;
     const size_t cap = std::max({n, 2 * orig_.positions.size(), nodes_.capacity() + nodes_.capacity() / 2});
@@ -485,11 +485,13 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
                 if (ns_[c].cnt_b < 255) ++ns_[c].cnt_b;
             }
     if (common != ne) return "link condition";
-    // The current mesh is manifold (every operation checks its fans), so a star is one fan: a vertex
-    // is on the border exactly when it has more neighbours than triangles (an open fan).
+    // Every edge lies on one or two triangles (the input is validated, every operation checks its
+    // fans), so a star's neighbours number its triangles plus half its single-triangle edges: a
+    // vertex has a border edge exactly when it has more neighbours than triangles.
     const bool from_border = na > sf.size(), to_border = nb > st.size();
     if (ne == 2 && from_border && to_border) return "interior edge between border vertices (would pinch)";
     if (border_rule && kind_ == SurfaceKind::terrain && from_border) {
+        if (ne != 1) return "border vertex would leave the border";
         // the neighbours on a single triangle of the star are its border neighbours
         uint32_t border_nb[3] = {kNone, kNone, kNone};
         int nborder = 0;
@@ -499,7 +501,6 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
                     if (nborder < 3) border_nb[nborder] = c;
                     ++nborder;
                 }
-        if (ne != 1) return "border vertex would leave the border";
         if (nborder != 2) return "non-manifold border vertex";
         const uint32_t w = border_nb[0] == to ? border_nb[1] : border_nb[0];
         const Vec3 p = position(from), u = position(to) - p, v = position(w) - p;

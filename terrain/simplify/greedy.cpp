@@ -139,8 +139,8 @@ private:
     // Lazy invalidation leaves an entry behind for every edge a collapse removes (nine in ten pops
     // on the bunny were such entries): once the heap holds over two entries per face (a mesh has
     // about 1.5 edges per face, each queued once), a linear pass drops them (an endpoint gone) and
-    // re-heapifies. Between two fill_all() nodes only disappear,
-    // so a dropped entry is one a pop would have skipped: the pop order is unchanged.
+    // re-heapifies. Between two fill_all() calls nodes only disappear, so a dropped entry is one a
+    // pop would have skipped: the pop order is unchanged.
     void drop_stale() {
         heap_.erase(std::remove_if(heap_.begin(), heap_.end(),
                                    [&](const Entry& e) { return !pm_.is_visible(e.from) || !pm_.is_visible(e.to); }),
