@@ -262,14 +262,20 @@ void BM_TerrainRefineBox(benchmark::State& state) {
     ProgressiveMesh& pm = *t.pm;
     const size_t faces = pm.face_count();
     size_t ops = 0, fine_faces = 0, not_restored = 0;
+    // Every iteration refines the same coarse mesh: the journal's exact undo (outside the timing)
+    // puts it back. coarsen() would not: after a refine it cannot always re-collapse every node
+    // that force_expand opened, and the next iteration would start from a finer mesh.
+    std::vector<ProgressiveMesh::Change> journal;
+    pm.set_journal(&journal);
     for (auto _ : state) {
         ops += pm.refine(t.box, 0);
         state.PauseTiming();
         fine_faces = pm.face_count();
-        pm.coarsen(t.box, 1e300);
+        pm.undo(journal, 0);
         not_restored += pm.face_count() != faces;
         state.ResumeTiming();
     }
+    pm.set_journal(nullptr);
     state.counters["refined_faces"] = double(fine_faces);
     state.counters["not_restored"] = double(not_restored);
     state.SetItemsProcessed(int64_t(ops));
