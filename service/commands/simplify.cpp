@@ -24,7 +24,7 @@ static bool ends_with_ply(std::string path) {
 }
 
 static int run_simplify(const std::vector<std::string>& argv) {
-    Args args(argv, {"faces", "method", "out", "kind", "samples", "init", "seed", "moves", "time-limit", "proposal", "power", "acceptance", "final-ratio", "backward-level"}, {});
+    Args args(argv, {"faces", "method", "out", "kind", "samples", "init", "seed", "moves", "time-limit", "proposal", "power", "acceptance", "final-ratio", "backward-level", "repair-every"}, {});
     const std::string path = args.positional(0, "MESH file");
     if (args.positional().size() > 1) throw UsageError("simplify takes one mesh");
     const long long faces = args.get_int("faces", -1);
@@ -91,6 +91,9 @@ static int run_simplify(const std::vector<std::string>& argv) {
         const long long level = args.get_int("backward-level", ao.backward_level);
         if (level < 1 || level > 32) throw UsageError("--backward-level must be in 1..32");
         ao.backward_level = int(level);
+        const long long repair_every = args.get_int("repair-every", (long long)ao.repair_every);
+        if (repair_every < 0) throw UsageError("--repair-every must be >= 0");
+        ao.repair_every = size_t(repair_every);
         const std::string proposal = args.get("proposal", "tuned");
         if (proposal != "tuned" && proposal != "uniform") throw UsageError("--proposal must be tuned or uniform");
         ao.proposal = proposal == "tuned" ? AnnealProposal::tuned : AnnealProposal::uniform;
@@ -153,6 +156,8 @@ static int run_simplify(const std::vector<std::string>& argv) {
                          {"failed_proposals", ar.failed_proposals},
                          {"rolled_back", ar.rolled_back},
                          {"forced", ar.forced},
+                         {"repairs", ar.repairs},
+                         {"repairs_kept", ar.repairs_kept},
                          {"best_seconds", ar.best_seconds},
                          {"reverted", ar.reverted},
                          {"initial_temperature", ar.initial_temperature},
@@ -182,7 +187,8 @@ extern const Command simplify_command = {
     "usage: terrain-lod simplify MESH --faces N --out OUT.ply [--method qem|shortest|sa] [--kind terrain|general]\n"
     "                            [--samples S] [--init qem|shortest|random] [--seed S]\n"
     "                            [--moves M | --time-limit SEC] [--proposal tuned|uniform] [--power P]\n"
-    "                            [--acceptance A] [--final-ratio R] [--backward-level N]\n\n"
+    "                            [--acceptance A] [--final-ratio R] [--backward-level N]\n"
+    "                            [--repair-every M]\n\n"
     "Reads MESH (.off, .ply or .obj), simplifies it by half-edge collapses (kept vertices are input\n"
     "vertices) to exactly N faces where reachable (a mesh without border loses faces in pairs: an odd\n"
     "difference stops one face above, with a note), writes binary PLY (input PLY comments such as\n"
@@ -202,6 +208,9 @@ extern const Command simplify_command = {
     "  --acceptance  sa: initial acceptance of a median uphill move, sets T0 (default 0.2)\n"
     "  --final-ratio sa: final temperature / T0, geometric cooling over the budget (default 0.001)\n"
     "  --backward-level  sa: backward samples per current triangle, barycentric grid level (default 4)\n"
+    "  --repair-every  sa, tuned: every M moves go back to the best state and try a repair move (split\n"
+    "              the trees down to the worst sample, collapse back greedily; kept when better);\n"
+    "              0 turns it off (default 1000)\n"
     "  --kind      terrain (2.5D: no xy flip, border kept) or general; default terrain when the\n"
     "              PLY has a frame_origin comment (written by triangulate), else general\n"
     "  --samples   measurer samples per direction (default 10 x the larger face count)",

@@ -147,8 +147,12 @@ public:
     // re-collapses recorded nodes (recollapse, same ids): the parents of visible nodes in the region
     // whose leaf_box touches it, and every node that force_expand opened to make room (flagged,
     // wherever it is). A recollapse that would flip a triangle is tried as a small transaction that
-    // also closes the neighbours' parents; if that does not end valid it is undone. refine's work
-    // is bounded (2^16 + 16 x nodes expansion attempts per call; a valid forest needs far fewer).
+    // also closes the neighbours' parents; if that does not end valid it is undone. So coarsen is
+    // not an exact inverse of refine: re-collapsing in another order than the collapses were made
+    // can be blocked (on bench_pm's 300 x 300 terrain at 1 %, a full refine of a 900-post box and
+    // coarsen(box, inf) end at 1,897 faces, not the 1,711 before). The exact inverse of a
+    // refine is undo() of its journal. refine's work is bounded (2^16 + 16 x nodes expansion
+    // attempts per call; a valid forest needs far fewer).
     size_t refine(const XYBox& region, double max_error);
     size_t coarsen(const XYBox& region, double max_error);
 
@@ -167,6 +171,7 @@ public:
         XYBox area;
     };
     void set_journal(std::vector<Change>* journal) { journal_ = journal; }
+    std::vector<Change>* current_journal() const { return journal_; }  // null when none is set
     // Reverts entries [from, end) of `journal` in reverse order and erases them: each is the exact
     // inverse of a state change that happened, so it is always legal (checked topologically; a
     // failure throws CorruptForest). A collapse that created a node is undone by expanding it:

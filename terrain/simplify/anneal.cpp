@@ -150,6 +150,128 @@ public:
         return false;
     }
 
+    // Large-neighbourhood move (a "repair"; not in the paper). A single move cannot leave a state
+    // whose worst sample needs several splits at once: its tree's split is blocked by neighbours,
+    // or one split does not bring the sample closer, and each split must be paid for at once by a
+    // collapse elsewhere (cow at 2 %: the sample max stays at 0.0673 for 60,000 moves). So: split
+    // the trees down to the worst sample (a blocked split first opens its neighbours one by one,
+    // then is forced) until the sample max drops below where it was, at most 64 faces more; then collapse back to
+    // the size, each time taking the candidate that leaves the smallest (sample max, energy).
+    // Candidates: every edge around the split area and 32 random ones, each measured and undone
+    // (journal, energy marks). Kept only when the pair improved, else undone exactly. True when kept.
+    bool repair(size_t& evaluated, Clock::time_point deadline) {
+        const size_t f0 = pm_.face_count();
+        const double m0 = en_.max_error(), e0 = energy();
+        const uint32_t leaf = en_.worst_leaf();
+        const SaEnergy::Worst w = en_.worst();
+        alias_.clear();  // the move log is empty: no old move needs its ids resolved
+        // The repair's own journal undoes it; a caller's journal (a tile level that may undo the
+        // whole annealing) gets the repair's operations once it is kept.
+        std::vector<ProgressiveMesh::Change>* const outer = pm_.current_journal();
+        journal_.clear();
+        pm_.set_journal(&journal_);
+        en_.begin();
+        bool rebuilt = false;
+        auto split = [&](uint32_t v) {
+            if (pm_.expand(v)) {
+                en_.after_expand(v);
+                return true;
+            }
+            // the blocker is a neighbour: the relevant vertex both side triangles share, or a corner
+            // of a triangle that would flip
+            pm_.neighbours(v, around_);
+            for (uint32_t u : std::vector<uint32_t>(around_)) {
+                if (pm_.is_leaf(u) || !pm_.expand(u)) continue;
+                en_.after_expand(u);
+                if (pm_.expand(v)) {
+                    en_.after_expand(v);
+                    return true;
+                }
+            }
+            // else force_expand (its expansions come in one call: the energy is rebuilt, and an
+            // undone repair then rebuilds it again instead of rolling back)
+            if (!pm_.force_expand(v)) return false;
+            en_.recompute_all();
+            rebuilt = true;
+            return true;
+        };
+        const size_t limit = f0 + 64;
+        if (leaf != kNone) {
+            for (int k = 0; k < 64 && pm_.face_count() < limit; ++k) {
+                const uint32_t rep = pm_.representative(leaf);
+                if (rep == kNone || pm_.is_leaf(rep) || !split(rep)) break;
+                if (en_.max_error() < m0) break;
+            }
+        } else if (w.triangle != kNone && pm_.is_alive(w.triangle)) {
+            for (uint32_t c : pm_.current_triangle(w.triangle))
+                if (pm_.is_visible(c) && !pm_.is_leaf(c)) split(c);
+        }
+        std::pair<uint32_t, uint32_t> e;
+        while (pm_.face_count() > f0) {
+            const bool border = pm_.face_count() - f0 == 1;
+            // the visible nodes the splits made, and their rings
+            near_.clear();
+            for (const ProgressiveMesh::Change& ch : journal_)
+                if (ch.expanded)
+                    for (uint32_t c : pm_.node(ch.node).child)
+                        if (pm_.is_visible(c)) near_.push_back(c);
+            const size_t n0 = near_.size();
+            for (size_t i = 0; i < n0; ++i) {
+                pm_.neighbours(near_[i], ring_);
+                near_.insert(near_.end(), ring_.begin(), ring_.end());
+            }
+            std::sort(near_.begin(), near_.end());
+            near_.erase(std::unique(near_.begin(), near_.end()), near_.end());
+            edges_.clear();
+            for (uint32_t v : near_) {
+                pm_.neighbours(v, ring_);
+                for (uint32_t u : ring_) edges_.push_back({v, u});
+            }
+            for (int i = 0; i < 32; ++i)
+                if (random_edge(border, kNone, kNone, e)) edges_.push_back(e);
+            double best_m = INFINITY, best_e = INFINITY;
+            std::pair<uint32_t, uint32_t> best{kNone, kNone};
+            bool late = false;
+            for (const auto& [v, u] : edges_) {
+                if ((evaluated & 15) == 0 && Clock::now() > deadline) {
+                    late = true;  // a time budget ends inside the repair: drop it
+                    break;
+                }
+                if (pm_.is_boundary_edge(v, u) != border) continue;
+                const size_t jm = journal_.size(), em = en_.mark();
+                const uint32_t q = pm_.collapse(v, u);
+                if (q == kNone) continue;
+                ++evaluated;
+                en_.after_collapse(q);
+                const double m = en_.max_error(), en = energy();
+                if (pm_.face_count() >= f0 && (m < best_m || (m == best_m && en < best_e))) best_m = m, best_e = en, best = {v, u};
+                pm_.undo(journal_, jm);
+                en_.rollback_to(em);
+            }
+            if (late || best.first == kNone) break;
+            const uint32_t q = pm_.collapse(best.first, best.second);
+            if (q == kNone) break;
+            en_.after_collapse(q);
+        }
+        const double m1 = en_.max_error(), e1 = energy();
+        const bool kept = pm_.face_count() == f0 && (m1 < m0 || (m1 == m0 && e1 < e0));
+        if (kept) {
+            en_.commit();
+        } else {
+            pm_.undo(journal_, 0);
+            if (rebuilt) {
+                en_.commit();
+                en_.recompute_all();
+            } else {
+                en_.rollback();
+            }
+        }
+        pm_.set_journal(outer);
+        if (kept && outer) outer->insert(outer->end(), journal_.begin(), journal_.end());
+        journal_.clear();
+        return kept;
+    }
+
     std::mt19937_64& rng() { return rng_; }
 
 private:
@@ -349,10 +471,11 @@ private:
     const std::vector<Quadric>& leaf_q_;
     std::vector<Quadric> node_q_;
     std::vector<uint8_t> node_q_ok_;
-    std::vector<uint32_t> stack_, near_, ring_;
+    std::vector<uint32_t> stack_, near_, ring_, around_;
     std::unordered_map<uint32_t, uint32_t> alias_;
     std::vector<std::pair<uint32_t, uint32_t>> edges_;
     std::vector<std::pair<double, std::pair<uint32_t, uint32_t>>> scored_;
+    std::vector<ProgressiveMesh::Change> journal_;  // of the repair under way
 };
 
 }  // namespace
@@ -412,6 +535,17 @@ AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& 
     if (o.watch_error > 0 && best_max <= o.watch_error) r.watch_seconds = 0;
     double next_report = 1.0, temperature = t0, elapsed = 0;
     const size_t L = std::max<size_t>(1, o.moves_per_temperature);
+    auto roll_back_to = [&](size_t len) {
+        if (log.size() <= len) return;
+        while (log.size() > len) {
+            if (!an.undo_mesh(log.back())) break;  // rare: keep the state reached so far
+            log.pop_back();
+            ++r.rolled_back;
+        }
+        energy.recompute_all();
+    };
+    const bool repairs = o.repair_every > 0 && o.keep_best && o.proposal == AnnealProposal::tuned;
+    size_t next_repair = o.repair_every;
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     for (size_t iter = 0;; ++iter) {
         // The clock is read every 64 proposals: at 1e5 moves/s a steady_clock call is not free.
@@ -455,18 +589,25 @@ AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& 
                 r.best_seconds = seconds_since(t_start);
             }
         }
+        if (repairs && r.moves >= next_repair) {
+            // From the best state: after a repair the move log starts again (the repair's own
+            // undo is its journal), so the state it leaves is the best one met so far.
+            next_repair = r.moves + o.repair_every;
+            roll_back_to(best_len);
+            log.clear();
+            ++r.repairs;
+            const auto deadline = o.time_limit > 0 ? t_start + std::chrono::duration_cast<Clock::duration>(
+                                                                   std::chrono::duration<double>(o.time_limit))
+                                                   : Clock::time_point::max();
+            const bool kept = an.repair(r.repair_collapses_evaluated, deadline);
+            r.repairs_kept += kept;
+            e = an.energy();
+            best_max = an.field_max(), best_e = e, best_len = 0;
+            if (kept) r.best_seconds = seconds_since(t_start);
+        }
     }
     r.final_temperature = temperature;
     r.seconds = seconds_since(t_start);
-    auto roll_back_to = [&](size_t len) {
-        if (log.size() <= len) return;
-        while (log.size() > len) {
-            if (!an.undo_mesh(log.back())) break;  // rare: keep the state reached so far
-            log.pop_back();
-            ++r.rolled_back;
-        }
-        energy.recompute_all();
-    };
     if (o.keep_best) roll_back_to(best_len);
     if (o.guard_true_hausdorff) {
         r.final_hausdorff = hausdorff(pm.original(), pm.current_mesh()).hausdorff;

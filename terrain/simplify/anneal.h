@@ -72,6 +72,9 @@ struct AnnealOptions {
     double fixed_temperature = -1;
     int backward_level = 4;      // SaEnergy backward samples: barycentric grid level per current triangle
     double local_share = 0.5;    // tuned: share of expansions at the worst sample, and of local collapses
+    // tuned with keep_best: every this many moves, return to the best state and try a repair (split
+    // the trees down to the worst sample, collapse back greedily; see anneal.cpp). 0: never.
+    size_t repair_every = 1000;
     bool keep_best = true;       // restore the best state met
     bool guard_true_hausdorff = true;  // measure true Hausdorff before/after; undo all when worse
     std::function<void(const AnnealProgress&)> progress;  // called about once per second
@@ -95,6 +98,8 @@ struct AnnealResult {
     bool reverted = false;     // the guard undid every move
     size_t rolled_back = 0;    // accepted moves undone to return to the best state
     size_t forced = 0;         // rejected moves kept because their split could not be closed again (rare)
+    size_t repairs = 0, repairs_kept = 0;  // repair moves tried / kept (they improved the best state)
+    size_t repair_collapses_evaluated = 0; // candidate collapses the repairs measured
     double seconds = 0;        // annealing loop (energy construction and measurer excluded)
     double setup_seconds = 0;  // energy construction and calibration
     double best_seconds = 0;   // into the loop when the best state (the one kept) was met

@@ -646,29 +646,36 @@ void SaEnergy::begin() {
     recording_ = true;
 }
 
-void SaEnergy::rollback() {
+void SaEnergy::rollback_to(size_t mark) {
+    const bool rec = recording_;
     recording_ = false;
-    for (auto it = log_.rbegin(); it != log_.rend(); ++it) {
-        switch (it->kind) {
+    for (; log_.size() > mark; log_.pop_back()) {
+        const LogEntry& it = log_.back();
+        switch (it.kind) {
             case Kind::leaf:
-                leaf_d2_[it->index] = it->v0;
-                leaf_arg_[it->index] = uint32_t(it->v1);
+                leaf_d2_[it.index] = it.v0;
+                leaf_arg_[it.index] = uint32_t(it.v1);
                 break;
             case Kind::slot:
-                set_slot(it->index, it->v0, it->v1);
+                set_slot(it.index, it.v0, it.v1);
                 break;
             case Kind::img:
-                img_[it->index] = it->img;
+                img_[it.index] = it.img;
                 break;
             case Kind::head:
-                head_[it->index] = uint32_t(it->v0);
+                head_[it.index] = uint32_t(it.v0);
                 break;
             case Kind::next:
-                next_[it->index] = uint32_t(it->v0);
+                next_[it.index] = uint32_t(it.v0);
                 break;
         }
     }
-    log_.clear();
+    recording_ = rec;
+}
+
+void SaEnergy::rollback() {
+    rollback_to(0);
+    recording_ = false;
 }
 
 double SaEnergy::energy() const {
@@ -700,6 +707,34 @@ SaEnergy::Worst SaEnergy::worst() const {
     else if (terrain_) w.triangle = slot;
     else w.node = pm_.representative(slot);
     return w;
+}
+
+uint32_t SaEnergy::worst_leaf() const {
+    const Worst w = worst();
+    uint32_t best = kNone;
+    double best_d2 = -1;
+    auto consider = [&](uint32_t l) {
+        if (leaf_d2_[l] > best_d2) best_d2 = leaf_d2_[l], best = l;
+    };
+    if (terrain_) {
+        if (w.triangle == kNone || w.triangle >= nt_ || seg_max_[seg_n_ + fwd_slots_ + w.triangle] >= seg_max_[seg_n_ + w.triangle])
+            return kNone;  // the worst slot is backward
+        for (uint32_t l = head_[w.triangle]; l != kNone; l = next_[l]) consider(l);
+        return best;
+    }
+    if (w.node == kNone) return kNone;
+    std::vector<uint32_t> stack(1, w.node);
+    while (!stack.empty()) {
+        const uint32_t x = stack.back();
+        stack.pop_back();
+        if (pm_.is_leaf(x)) {
+            consider(x);
+            continue;
+        }
+        for (uint32_t c : pm_.node(x).child)
+            if (c != kNone && pm_.node(c).parent == x) stack.push_back(c);
+    }
+    return best;
 }
 
 double SaEnergy::leaf_distance(uint32_t leaf) const { return std::sqrt(leaf_d2_[leaf]); }

@@ -59,6 +59,10 @@ public:
     void begin();
     void rollback();
     void commit() { log_.clear(); recording_ = false; }
+    // Nested undo while recording: mark() now, rollback_to(mark) later restores the values changed
+    // in between and keeps recording (an outer rollback() still goes back to begin()).
+    size_t mark() const { return log_.size(); }
+    void rollback_to(size_t mark);
 
     // Surrogate: diagonal * (mean over all samples of (d / diagonal)^p)^(1/p).
     double energy() const;
@@ -72,6 +76,9 @@ public:
         double value = 0;
     };
     Worst worst() const;
+    // The original vertex whose forward sample is the max (general: the farthest leaf of the worst
+    // tree; terrain: the farthest post of the worst bucket); kNone when the max is a backward sample.
+    uint32_t worst_leaf() const;
     double leaf_distance(uint32_t leaf) const;            // forward value of an original vertex
     // Max over the forward values of the node's tree (general) or its star's buckets (terrain), and
     // the backward values of its star.

@@ -215,6 +215,74 @@ TEST(Anneal, AnnealedForestSavesLoadsAndStillRefines) {
     }
 }
 
+// Repair moves (split down to the worst sample, collapse back greedily) on both kinds of surface:
+// each kept one improved the best state, the incremental energy still equals a fresh one, the mesh
+// keeps its size and stays manifold (terrain: no flip), and a journal the caller set records them
+// too, so undoing it restores the start exactly.
+TEST(Anneal, RepairsAreExactAndUndoableThroughTheCallersJournal) {
+    for (const SurfaceKind kind : {SurfaceKind::general, SurfaceKind::terrain}) {
+        const bool terrain = kind == SurfaceKind::terrain;
+        ProgressiveMesh pm(terrain ? blanca() : cow(), kind);
+        simplify_qem(pm, terrain ? 140 : 116);
+        const size_t faces = pm.face_count();
+        const Mesh start = pm.current_mesh();
+        std::vector<ProgressiveMesh::Change> journal;
+        pm.set_journal(&journal);
+        SaEnergy energy(pm);
+        AnnealOptions o = raw(moves(2000), 9);
+        o.keep_best = true;  // repairs start from the best state
+        o.repair_every = moves(2000) / 8;
+        const AnnealResult r = anneal(pm, energy, o);
+        pm.set_journal(nullptr);
+        EXPECT_GE(r.repairs, 4u);
+        EXPECT_GT(r.repairs_kept, 0u) << (terrain ? "terrain" : "cow");
+        EXPECT_GT(r.repair_collapses_evaluated, r.repairs);
+        EXPECT_LT(r.final_field_hausdorff, r.initial_field_hausdorff);
+        EXPECT_EQ(pm.face_count(), faces);
+        const Mesh out = pm.current_mesh();
+        EXPECT_EQ(validate_manifold(out), "");
+        if (terrain) {
+            EXPECT_EQ(count_non_ccw_xy(out), 0u);
+        }
+        const SaEnergy fresh(pm);
+        EXPECT_NEAR(energy.energy(), fresh.energy(), 1e-9 * fresh.energy());
+        EXPECT_NEAR(energy.max_error(), fresh.max_error(), 1e-9 * fresh.max_error());
+        pm.undo(journal, 0);
+        EXPECT_TRUE(same_mesh(pm.current_mesh(), start));
+    }
+}
+
+// The paper's uniform proposal stays the paper's: no repair moves.
+TEST(Anneal, UniformProposalMakesNoRepairs) {
+    ProgressiveMesh pm(cow(), SurfaceKind::general);
+    simplify_qem(pm, 116);
+    AnnealOptions o = raw(moves(1000), 4);
+    o.keep_best = true;
+    o.repair_every = 10;
+    o.proposal = AnnealProposal::uniform;
+    EXPECT_EQ(anneal(pm, o).repairs, 0u);
+}
+
+// The target on the paper's cow, measured by the independent measurer: SA from QEM at 1 %
+// and 2 % of the faces has at most 0.7x QEM's two-sided Hausdorff (default options, fixed seed;
+// the move budgets are the ones docs/benchmarks.md reports). Release only: under the sanitizers
+// 70,000 moves take minutes.
+TEST(Anneal, BeatsQemByThirtyPercentOnCow) {
+#ifdef TERRAIN_SANITIZED_BUILD
+    GTEST_SKIP() << "quality target: Release build only";
+#endif
+    for (const auto& [target, budget] : {std::pair<size_t, size_t>{58, 50000}, {116, 20000}}) {
+        ProgressiveMesh pm(cow(), SurfaceKind::general);
+        simplify_qem(pm, target);
+        const double qem = hausdorff(cow(), pm.current_mesh()).hausdorff;
+        AnnealOptions o;
+        o.max_moves = budget;
+        anneal(pm, o);
+        const double sa = hausdorff(cow(), pm.current_mesh()).hausdorff;
+        EXPECT_LE(sa, 0.7 * qem) << target << " faces: " << sa / qem << " x QEM";
+    }
+}
+
 TEST(Anneal, RejectsAnUnboundedRun) {
     ProgressiveMesh pm(cow(), SurfaceKind::general);
     simplify_qem(pm, 116);
