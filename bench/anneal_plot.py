@@ -11,6 +11,7 @@ SERIES = [  # column, label, colour, dash
     ("sa_random", "SA, random init", "#d62728", "2,2"),
     ("qem", "QEM", "#1f77b4", ""),
     ("sa_qem_uniform", "SA, QEM init, uniform proposal", "#ff7f0e", "6,3"),
+    ("sa_qem_no_repair", "SA, QEM init, tuned, no repair moves", "#9467bd", "3,2"),
     ("sa_qem", "SA, QEM init, tuned proposal", "#2ca02c", ""),
 ]
 

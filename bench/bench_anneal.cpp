@@ -2,9 +2,9 @@
 // ("A Simulated Annealing Algorithm for Progressive Mesh Optimization", section V) rebuilt. True
 // two-sided Hausdorff (our Metro-style measurer, 10 x max face count samples per direction, % of the
 // bbox diagonal) at 10, 5, 2 and 1 % of the faces for QEM, shortest edge, SA from random collapses,
-// SA from QEM with the tuned proposal and with the paper's uniform one; moves per second; the time SA
-// from random collapses needs to get its sample max down to QEM's, and the time SA from QEM needs to
-// reach the state it keeps, both as multiples of QEM's own time. Terrain rows add the vertical
+// SA from QEM with the tuned proposal (with and without repair moves) and with the paper's uniform
+// one; moves per second; the time SA from random collapses needs to get its sample max down to
+// QEM's, and the time SA from QEM needs to reach the state it keeps, both as multiples of QEM's own time. Terrain rows add the vertical
 // error at the posts, flipped triangles and posts outside (the anchors.md columns).
 //   bench_anneal [--meshes cow,bunny,terrain] [--terrain MESH.ply] [--ratios 10,5,2,1] [--moves M]
 //                [--seed S] [--csv OUT.csv]
@@ -108,13 +108,13 @@ int main(int argc, char** argv) {
     }
     FILE* out_csv = csv.empty() ? nullptr : std::fopen(csv.c_str(), "w");
     if (out_csv)
-        std::fprintf(out_csv, "mesh,faces,ratio,qem,shortest,sa_random,random_start,sa_qem,sa_qem_uniform,moves_per_s,qem_s,sa_s\n");
+        std::fprintf(out_csv, "mesh,faces,ratio,qem,shortest,sa_random,random_start,sa_qem,sa_qem_uniform,moves_per_s,qem_s,sa_s,sa_qem_no_repair\n");
     AnnealOptions base;
     base.max_moves = moves;
     base.seed = seed;
     std::printf("%zu moves per SA run, seed %llu, default options otherwise\n\n", moves, (unsigned long long)seed);
-    std::printf("| mesh | faces | %% | QEM | shortest | SA random init (start) | SA QEM init, tuned | SA QEM init, uniform | tuned / QEM | moves/s | QEM s | SA s | random init reaches QEM's sample max (x QEM time) | SA QEM init reaches its final state (x QEM time) |\n");
-    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    std::printf("| mesh | faces | %% | QEM | shortest | SA random init (start) | SA QEM init, tuned | SA QEM init, tuned, no repairs | SA QEM init, uniform | tuned / QEM | moves/s | QEM s | SA s | random init reaches QEM's sample max (x QEM time) | SA QEM init reaches its final state (x QEM time) |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     std::vector<std::string> terrain_rows;
     for (const std::string& name : split(meshes)) {
         Input in;
@@ -145,25 +145,29 @@ int main(int argc, char** argv) {
             AnnealOptions u = base;
             u.proposal = AnnealProposal::uniform;
             const SaRun uni = run_sa(in, target, "qem", u);
+            AnnealOptions nr = base;
+            nr.repair_every = 0;  // the ablation: the tuned proposal without repair moves
+            const SaRun norep = run_sa(in, target, "qem", nr);
             char watch[64];
             if (rnd.watch_seconds < 0) std::snprintf(watch, sizeof watch, "not in %zu moves", rnd.moves);
             else std::snprintf(watch, sizeof watch, "%.1f", (rnd.init_seconds + rnd.watch_seconds) / qem_s);
-            std::printf("| %s | %zu | %g | %.3f | %.3f | %.3f (%.3f) | %.3f | %.3f | %.2f | %.0f | %.2f | %.1f | %s | %.1f |\n",
+            std::printf("| %s | %zu | %g | %.3f | %.3f | %.3f (%.3f) | %.3f | %.3f | %.3f | %.2f | %.0f | %.2f | %.1f | %s | %.1f |\n",
                         in.name.c_str(), q.face_count(), ratio, qm.pct, sm.pct, rnd.m.pct, rnd.init_pct, tuned.m.pct,
-                        uni.m.pct, tuned.m.pct / qm.pct, tuned.mps, qem_s, tuned.seconds + tuned.init_seconds, watch,
+                        norep.m.pct, uni.m.pct, tuned.m.pct / qm.pct, tuned.mps, qem_s, tuned.seconds + tuned.init_seconds, watch,
                         (tuned.init_seconds + tuned.best_seconds) / qem_s);
             std::fflush(stdout);
             if (out_csv) {
-                std::fprintf(out_csv, "%s,%zu,%g,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.0f,%.3f,%.3f\n", in.name.c_str(), q.face_count(),
+                std::fprintf(out_csv, "%s,%zu,%g,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.0f,%.3f,%.3f,%.5f\n", in.name.c_str(), q.face_count(),
                              ratio, qm.pct, sm.pct, rnd.m.pct, rnd.init_pct, tuned.m.pct, uni.m.pct, tuned.mps, qem_s,
-                             tuned.seconds + tuned.init_seconds);
+                             tuned.seconds + tuned.init_seconds, norep.m.pct);
                 std::fflush(out_csv);
             }
             if (in.kind == SurfaceKind::terrain) {
                 const double diag = in.mesh.bounds().diagonal() / 100;
                 char row[512];
                 for (const auto& [label, m] : {std::pair<const char*, const Measured*>{"QEM", &qm}, {"shortest edge", &sm},
-                                               {"SA QEM init, tuned", &tuned.m}, {"SA QEM init, uniform", &uni.m}}) {
+                                               {"SA QEM init, tuned", &tuned.m}, {"SA QEM init, tuned, no repairs", &norep.m},
+                                               {"SA QEM init, uniform", &uni.m}}) {
                     std::snprintf(row, sizeof row, "| %s | %zu (%g %%) | %.2f | %.2f | %.2f | %.2f | %zu | %zu |", label,
                                   q.face_count(), ratio, m->pct * diag, m->vmax_posts, m->vmax, m->vrms, m->flipped,
                                   m->outside);

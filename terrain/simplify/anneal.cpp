@@ -155,10 +155,11 @@ public:
     // or one split does not bring the sample closer, and each split must be paid for at once by a
     // collapse elsewhere (cow at 2 %: the sample max stays at 0.0673 for 60,000 moves). So: split
     // the trees down to the worst sample (a blocked split first opens its neighbours one by one,
-    // then is forced) until the sample max drops below where it was, at most 64 faces more; then collapse back to
-    // the size, each time taking the candidate that leaves the smallest (sample max, energy).
-    // Candidates: every edge around the split area and 32 random ones, each measured and undone
-    // (journal, energy marks). Kept only when the pair improved, else undone exactly. True when kept.
+    // then is forced; see max_forced) until the sample max drops below where it was, at most 64
+    // faces more; then collapse back to the size, each time taking the candidate that leaves the
+    // smallest (sample max, energy). Candidates: every edge around the split area and 32 random
+    // ones, each measured and undone (journal, energy marks). Kept only when the pair improved,
+    // else undone exactly. Dropped when `deadline` passes. True when kept.
     bool repair(size_t& evaluated, Clock::time_point deadline) {
         const size_t f0 = pm_.face_count();
         const double m0 = en_.max_error(), e0 = energy();
@@ -172,6 +173,8 @@ public:
         pm_.set_journal(&journal_);
         en_.begin();
         bool rebuilt = false;
+        size_t forced = 0;
+        const size_t max_forced = std::max<size_t>(1, 1000000 / std::max<size_t>(1, en_.forward_samples()));
         auto split = [&](uint32_t v) {
             if (pm_.expand(v)) {
                 en_.after_expand(v);
@@ -189,8 +192,11 @@ public:
                 }
             }
             // else force_expand (its expansions come in one call: the energy is rebuilt, and an
-            // undone repair then rebuilds it again instead of rolling back)
-            if (!pm_.force_expand(v)) return false;
+            // undone repair then rebuilds it again instead of rolling back). A rebuild visits every
+            // sample, so a repair rebuilds about a million forward samples at most (the cow: every
+            // split may be forced; a terrain crop's 263 k posts: three).
+            if (forced >= max_forced || !pm_.force_expand(v)) return false;
+            ++forced;
             en_.recompute_all();
             rebuilt = true;
             return true;
@@ -592,7 +598,7 @@ AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& 
         if (repairs && r.moves >= next_repair) {
             // From the best state: after a repair the move log starts again (the repair's own
             // undo is its journal), so the state it leaves is the best one met so far.
-            next_repair = r.moves + o.repair_every;
+            const auto t_repair = Clock::now();
             roll_back_to(best_len);
             log.clear();
             ++r.repairs;
@@ -604,6 +610,11 @@ AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& 
             e = an.energy();
             best_max = an.field_max(), best_e = e, best_len = 0;
             if (kept) r.best_seconds = seconds_since(t_start);
+            // Repairs take at most about half the time: the next one waits at least as many moves
+            // as this one cost (a repair measures hundreds of collapses; on a large mesh that is
+            // more than repair_every moves).
+            const double repair_s = seconds_since(t_repair), move_s = seconds_since(t_start) / double(r.moves);
+            next_repair = r.moves + std::max<size_t>(o.repair_every, size_t(repair_s / std::max(move_s, 1e-9)));
         }
     }
     r.final_temperature = temperature;

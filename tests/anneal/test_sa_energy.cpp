@@ -134,6 +134,43 @@ TEST(SaEnergy, RollbackRestoresExactly) {
     for (uint32_t l = 0; l < pm.original().positions.size(); ++l) ASSERT_EQ(en.leaf_distance(l), d0[l]);
 }
 
+// A nested undo: rollback_to(mark) restores the values at the mark and keeps recording, so the
+// outer rollback() still returns to begin().
+TEST(SaEnergy, RollbackToAMarkRestoresThatPointExactly) {
+    ProgressiveMesh pm(cow(), SurfaceKind::general);
+    simplify_qem(pm, 200);
+    SaEnergy en(pm);
+    const double e0 = en.energy();
+    std::vector<ProgressiveMesh::Change> journal;  // its undo is the exact inverse, always legal
+    pm.set_journal(&journal);
+    auto open = [&](size_t n) {
+        for (uint32_t v : std::vector<uint32_t>(pm.visible_nodes()))
+            if (n > 0 && !pm.is_leaf(v) && pm.expand(v)) {
+                en.after_expand(v);
+                --n;
+            }
+        return n == 0;
+    };
+    en.begin();
+    ASSERT_TRUE(open(3));
+    const double e_mark = en.energy(), m_mark = en.max_error();
+    std::vector<double> d_mark;
+    for (uint32_t l = 0; l < pm.original().positions.size(); ++l) d_mark.push_back(en.leaf_distance(l));
+    const size_t mark = en.mark(), jmark = journal.size();
+    ASSERT_TRUE(open(3));
+    EXPECT_NE(en.energy(), e_mark);
+    pm.undo(journal, jmark);
+    en.rollback_to(mark);
+    EXPECT_EQ(en.energy(), e_mark);
+    EXPECT_EQ(en.max_error(), m_mark);
+    for (uint32_t l = 0; l < pm.original().positions.size(); ++l) ASSERT_EQ(en.leaf_distance(l), d_mark[l]);
+    EXPECT_NEAR(en.energy(), SaEnergy(pm).energy(), 1e-9 * e_mark);  // and that is the mesh's energy
+    pm.undo(journal, 0);
+    pm.set_journal(nullptr);
+    en.rollback();
+    EXPECT_EQ(en.energy(), e0);
+}
+
 TEST(SaEnergy, ValuesMatchTheirDefinitions) {
     ProgressiveMesh pm(cow(), SurfaceKind::general);
     {
