@@ -4,8 +4,9 @@
 // bbox diagonal) at 10, 5, 2 and 1 % of the faces for QEM, shortest edge, SA from random collapses,
 // SA from QEM with the tuned proposal (with and without repair moves) and with the paper's uniform
 // one; moves per second; the time SA from random collapses needs to get its sample max down to
-// QEM's, and the time SA from QEM needs to reach the state it keeps, both as multiples of QEM's own time. Terrain rows add the vertical
-// error at the posts, flipped triangles and posts outside (the anchors.md columns).
+// QEM's, and the time SA from QEM needs to reach the state it keeps, both as multiples of QEM's
+// own time. Terrain rows add the vertical error at the posts, flipped triangles and posts outside
+// (the anchors.md columns).
 //   bench_anneal [--meshes cow,bunny,terrain] [--terrain MESH.ply] [--ratios 10,5,2,1] [--moves M]
 //                [--seed S] [--csv OUT.csv]
 // bench/anneal_figures.sh builds the terrain crop, runs this and draws docs/anneal-hausdorff.svg.

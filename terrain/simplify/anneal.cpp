@@ -166,11 +166,12 @@ public:
         const uint32_t leaf = en_.worst_leaf();
         const SaEnergy::Worst w = en_.worst();
         alias_.clear();  // the move log is empty: no old move needs its ids resolved
-        // The repair's own journal undoes it; a caller's journal (a tile level that may undo the
-        // whole annealing) gets the repair's operations once it is kept.
+        // The repair is undone through the journal from mark j0: the caller's when one is set (a tile
+        // level that may undo its whole annealing keeps the repair's operations that way), else ours.
         std::vector<ProgressiveMesh::Change>* const outer = pm_.current_journal();
-        journal_.clear();
-        pm_.set_journal(&journal_);
+        std::vector<ProgressiveMesh::Change>& journal = outer ? *outer : journal_;
+        const size_t j0 = journal.size();
+        pm_.set_journal(&journal);
         en_.begin();
         bool rebuilt = false;
         size_t forced = 0;
@@ -183,7 +184,7 @@ public:
             // the blocker is a neighbour: the relevant vertex both side triangles share, or a corner
             // of a triangle that would flip
             pm_.neighbours(v, around_);
-            for (uint32_t u : std::vector<uint32_t>(around_)) {
+            for (uint32_t u : around_) {
                 if (pm_.is_leaf(u) || !pm_.expand(u)) continue;
                 en_.after_expand(u);
                 if (pm_.expand(v)) {
@@ -217,9 +218,9 @@ public:
             const bool border = pm_.face_count() - f0 == 1;
             // the visible nodes the splits made, and their rings
             near_.clear();
-            for (const ProgressiveMesh::Change& ch : journal_)
-                if (ch.expanded)
-                    for (uint32_t c : pm_.node(ch.node).child)
+            for (size_t i = j0; i < journal.size(); ++i)
+                if (journal[i].expanded)
+                    for (uint32_t c : pm_.node(journal[i].node).child)
                         if (pm_.is_visible(c)) near_.push_back(c);
             const size_t n0 = near_.size();
             for (size_t i = 0; i < n0; ++i) {
@@ -244,14 +245,14 @@ public:
                     break;
                 }
                 if (pm_.is_boundary_edge(v, u) != border) continue;
-                const size_t jm = journal_.size(), em = en_.mark();
+                const size_t jm = journal.size(), em = en_.mark();
                 const uint32_t q = pm_.collapse(v, u);
                 if (q == kNone) continue;
                 ++evaluated;
                 en_.after_collapse(q);
                 const double m = en_.max_error(), en = energy();
                 if (pm_.face_count() >= f0 && (m < best_m || (m == best_m && en < best_e))) best_m = m, best_e = en, best = {v, u};
-                pm_.undo(journal_, jm);
+                pm_.undo(journal, jm);
                 en_.rollback_to(em);
             }
             if (late || best.first == kNone) break;
@@ -264,7 +265,7 @@ public:
         if (kept) {
             en_.commit();
         } else {
-            pm_.undo(journal_, 0);
+            pm_.undo(journal, j0);
             if (rebuilt) {
                 en_.commit();
                 en_.recompute_all();
@@ -273,7 +274,6 @@ public:
             }
         }
         pm_.set_journal(outer);
-        if (kept && outer) outer->insert(outer->end(), journal_.begin(), journal_.end());
         journal_.clear();
         return kept;
     }
@@ -481,7 +481,7 @@ private:
     std::unordered_map<uint32_t, uint32_t> alias_;
     std::vector<std::pair<uint32_t, uint32_t>> edges_;
     std::vector<std::pair<double, std::pair<uint32_t, uint32_t>>> scored_;
-    std::vector<ProgressiveMesh::Change> journal_;  // of the repair under way
+    std::vector<ProgressiveMesh::Change> journal_;  // of the repair under way, when the caller set none
 };
 
 }  // namespace
