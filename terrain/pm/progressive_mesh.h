@@ -69,7 +69,8 @@ public:
     SurfaceKind kind() const { return kind_; }
     size_t node_count() const { return nodes_.size(); }
     const CollapseNode& node(uint32_t id) const { return nodes_[id]; }
-    Vec3 position(uint32_t node) const { return orig_.positions[nodes_[node].position_leaf]; }
+    // From the dense copy: one memory read instead of two dependent ones (node, then its leaf).
+    Vec3 position(uint32_t node) const { return npos_[node]; }
     bool is_leaf(uint32_t node) const { return node < orig_.positions.size(); }
 
     // --- the current cut

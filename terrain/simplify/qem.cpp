@@ -34,49 +34,62 @@ double Quadric::evaluate(Vec3 v) const {
     return v.x * ax + v.y * ay + v.z * az + 2 * (q[6] * v.x + q[7] * v.y + q[8] * v.z) + q[9];
 }
 
-std::vector<Quadric> vertex_quadrics(const Mesh& mesh, double border_weight) {
-    std::vector<Quadric> out(mesh.positions.size());
+std::vector<Quadric> vertex_quadrics(const Mesh& mesh, double border_weight, size_t capacity) {
+    std::vector<Quadric> out;
+    out.reserve(std::max(capacity, mesh.positions.size()));
+    out.resize(mesh.positions.size());
     const auto& P = mesh.positions;
+    // Border edges (used by one triangle) through a counting sort by lower endpoint, each lower
+    // endpoint's few edges then sorted by the higher one: linear, where one global sort of all the
+    // half-edges took a fifth of QEM's time on the bunny. The border planes are added in (lo, hi)
+    // order, as by a global sort, so the sums are the same to the bit.
     struct HalfEdge {
-        uint32_t lo, hi, face;
+        uint32_t hi, face;
         uint8_t k;
     };
-    std::vector<HalfEdge> edges;
-    edges.reserve(mesh.triangles.size() * 3);
+    const size_t n = P.size();
+    std::vector<uint32_t> off(n + 1, 0);
+    for (const Triangle& t : mesh.triangles)
+        for (uint8_t k = 0; k < 3; ++k) ++off[std::min(t[k], t[(k + 1) % 3]) + 1];
+    for (size_t v = 0; v < n; ++v) off[v + 1] += off[v];
+    std::vector<HalfEdge> edges(off[n]);
+    std::vector<uint32_t> fill(off.begin(), off.end() - 1);
     for (uint32_t f = 0; f < mesh.triangles.size(); ++f) {
         const Triangle& t = mesh.triangles[f];
         const Vec3 n2 = face_normal(mesh, t);  // length = 2 * area
         const double len = length(n2);
         if (len > 0) {
-            const Vec3 n = n2 * (1.0 / len);
-            const double d = -dot(n, P[t[0]]);
+            const Vec3 nu = n2 * (1.0 / len);
+            const double d = -dot(nu, P[t[0]]);
             Quadric fq;
-            fq.add_plane(n, d, 0.5 * len);
+            fq.add_plane(nu, d, 0.5 * len);
             for (uint32_t v : t) out[v] += fq;
         }
         for (uint8_t k = 0; k < 3; ++k)
-            edges.push_back({std::min(t[k], t[(k + 1) % 3]), std::max(t[k], t[(k + 1) % 3]), f, k});
+            edges[fill[std::min(t[k], t[(k + 1) % 3])]++] = {std::max(t[k], t[(k + 1) % 3]), f, k};
     }
-    std::sort(edges.begin(), edges.end(),
-              [](const HalfEdge& a, const HalfEdge& b) { return a.lo != b.lo ? a.lo < b.lo : a.hi < b.hi; });
-    for (size_t i = 0; i < edges.size();) {
-        size_t j = i + 1;
-        while (j < edges.size() && edges[j].lo == edges[i].lo && edges[j].hi == edges[i].hi) ++j;
-        if (j - i == 1) {  // a border edge: the plane through it, perpendicular to its face
-            const Triangle& t = mesh.triangles[edges[i].face];
-            const Vec3 a = P[t[edges[i].k]], b = P[t[(edges[i].k + 1) % 3]];
-            const Vec3 fn = face_normal(mesh, t);
-            Vec3 m = cross(b - a, fn);
-            const double ml = length(m);
-            if (ml > 0) {
-                m = m * (1.0 / ml);
-                Quadric bq;
-                bq.add_plane(m, -dot(m, a), border_weight * dot(b - a, b - a));
-                out[edges[i].lo] += bq;
-                out[edges[i].hi] += bq;
+    for (uint32_t lo = 0; lo < n; ++lo) {
+        const auto first = edges.begin() + off[lo], last = edges.begin() + off[lo + 1];
+        std::sort(first, last, [](const HalfEdge& a, const HalfEdge& b) { return a.hi < b.hi; });
+        for (auto i = first; i != last;) {
+            auto j = i + 1;
+            while (j != last && j->hi == i->hi) ++j;
+            if (j - i == 1) {  // a border edge: the plane through it, perpendicular to its face
+                const Triangle& t = mesh.triangles[i->face];
+                const Vec3 a = P[t[i->k]], b = P[t[(i->k + 1) % 3]];
+                const Vec3 fn = face_normal(mesh, t);
+                Vec3 m = cross(b - a, fn);
+                const double ml = length(m);
+                if (ml > 0) {
+                    m = m * (1.0 / ml);
+                    Quadric bq;
+                    bq.add_plane(m, -dot(m, a), border_weight * dot(b - a, b - a));
+                    out[lo] += bq;
+                    out[i->hi] += bq;
+                }
             }
+            i = j;
         }
-        i = j;
     }
     return out;
 }
@@ -107,7 +120,9 @@ SimplifyResult simplify_qem(ProgressiveMesh& pm, size_t target_faces, const QemO
     cost.options = options;
     // Leaves carry the original vertices' quadrics; internal nodes already made (a mesh that was
     // simplified before) get the sum of their children, in creation order.
-    cost.q = vertex_quadrics(pm.original(), options.border_weight);
+    // Room for a whole forest (fewer internal nodes than leaves, per simplification): growing one
+    // node at a time copied and page-faulted the array a dozen times on the bunny.
+    cost.q = vertex_quadrics(pm.original(), options.border_weight, pm.node_count() + pm.original().positions.size());
     cost.q.resize(std::max(cost.q.size(), pm.node_count()));
     for (uint32_t id = static_cast<uint32_t>(pm.original().positions.size()); id < pm.node_count(); ++id) {
         const CollapseNode& n = pm.node(id);

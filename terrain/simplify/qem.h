@@ -30,7 +30,8 @@ struct Quadric {
 };
 
 // Per original vertex: its faces' area-weighted plane quadrics plus the border penalty planes.
-std::vector<Quadric> vertex_quadrics(const Mesh& mesh, double border_weight = 100.0);
+// `capacity`: room reserved for a caller that appends the forest's internal nodes.
+std::vector<Quadric> vertex_quadrics(const Mesh& mesh, double border_weight = 100.0, size_t capacity = 0);
 
 struct QemOptions {
     bool include_kept_quadric = false;  // cost with Q_from + Q_to instead of Q_from
