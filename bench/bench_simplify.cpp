@@ -3,6 +3,7 @@
 
 #include "terrain/mesh/mesh_io.h"
 #include "terrain/simplify/greedy.h"
+#include "terrain/simplify/anneal.h"
 #include "terrain/simplify/qem.h"
 #include "tests/error/test_meshes.h"
 
@@ -45,10 +46,18 @@ void BM_QemTerrain(benchmark::State& state) {
                    [](ProgressiveMesh& pm, size_t t) { return simplify_qem(pm, t); });
 }
 
+// Random collapses (the annealer's random start): the heap holds many live entries for refused
+// collapses queued again, which once made its compaction run on every pop (quadratic).
+void BM_RandomTerrain(benchmark::State& state) {
+    run_simplifier(state, blanca(), SurfaceKind::terrain, size_t(state.range(0)),
+                   [](ProgressiveMesh& pm, size_t t) { return simplify_random(pm, t, 1); });
+}
+
 }  // namespace
 
 BENCHMARK(BM_QemBunny)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ShortestEdgeBunny)->Arg(1000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_QemTerrain)->Arg(1786)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RandomTerrain)->Arg(1786)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

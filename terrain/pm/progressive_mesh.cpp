@@ -563,7 +563,7 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
     if (!visible_[p]) return "not visible";
     if (is_leaf(p)) return "leaf";
     const uint32_t a = nodes_[p].child[0], b = nodes_[p].child[1];
-    if (nodes_[a].parent != p || nodes_[b].parent != p) return "children belong to another node";
+    if (parent_[a] != p || parent_[b] != p) return "children belong to another node";
     ensure_scratch(nodes_.size() + 1);
     q_id_ = kNone;
     scratch_.clear();
@@ -650,7 +650,7 @@ std::string ProgressiveMesh::why_not_recollapse(uint32_t p) const {
     if (is_leaf(p)) return "leaf";
     if (visible_[p]) return "visible";
     const uint32_t a = nodes_[p].child[0], b = nodes_[p].child[1];
-    if (nodes_[a].parent != p || nodes_[b].parent != p) return "children belong to another node";
+    if (parent_[a] != p || parent_[b] != p) return "children belong to another node";
     const char* why = check_collapse(a, b, p, true, true);
     return why ? why : "";
 }

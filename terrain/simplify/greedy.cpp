@@ -57,7 +57,13 @@ public:
                 rescanned = true;
                 continue;
             }
-            if (heap_.size() > 2 * pm_.face_count() + 4096) drop_stale();
+            if (heap_.size() > std::max(2 * pm_.face_count() + 4096, compact_at_)) {
+                drop_stale();
+                // Live entries alone may exceed the bound (refused collapses queued again, both
+                // directions of an edge): compacting then on every pop was quadratic (random
+                // collapses on a 178 k-face TIN: 196 s, all in make_heap). Wait for the heap to double.
+                compact_at_ = 2 * heap_.size();
+            }
             std::pop_heap(heap_.begin(), heap_.end(), after);
             const Entry e = heap_.back();
             heap_.pop_back();
@@ -190,6 +196,7 @@ private:
     std::vector<std::vector<Entry>> blocked_;
     std::vector<uint32_t> ring_;
     std::vector<uint32_t> border_nodes_;  // nodes made by border collapses, in order
+    size_t compact_at_ = 0;               // heap size that triggers the next drop_stale()
 };
 
 struct EdgeLength : CollapseCost {
