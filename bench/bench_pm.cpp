@@ -250,15 +250,25 @@ TerrainState make_terrain(int upsampling, size_t box_vertices) {
     return s;
 }
 
-TerrainState& terrain(int which) {
+// which: 0 small, 1 large (9x the vertices); compacted: the forest renumbered by compact() (as
+// the service's saved and loaded meshes are), else in collapse order.
+TerrainState& terrain(int which, bool compacted) {
     // the box holds 1% of the SMALL grid's vertices (900) in both, so the two runs do the same work
     static TerrainState small = make_terrain(1, 900);
     static TerrainState large = make_terrain(3, 900);
-    return which == 0 ? small : large;
+    static TerrainState small_c, large_c;
+    TerrainState& s = which == 0 ? small : large;
+    if (!compacted) return s;
+    TerrainState& c = which == 0 ? small_c : large_c;
+    if (!c.pm) {
+        c = {std::make_unique<ProgressiveMesh>(*s.pm), s.box, s.in_box};
+        c.pm->compact();
+    }
+    return c;
 }
 
 void BM_TerrainRefineBox(benchmark::State& state) {
-    TerrainState& t = terrain(int(state.range(0)));
+    TerrainState& t = terrain(int(state.range(0)), state.range(1) != 0);
     ProgressiveMesh& pm = *t.pm;
     const size_t faces = pm.face_count();
     size_t ops = 0, fine_faces = 0, not_restored = 0;
@@ -284,7 +294,8 @@ void BM_TerrainRefineBox(benchmark::State& state) {
     state.counters["box_vertices"] = double(t.in_box);
     state.counters["expansions"] = double(ops) / double(state.iterations());
 }
-BENCHMARK(BM_TerrainRefineBox)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+// args: data set (0 small, 1 large), forest compacted (0 no, 1 yes); the four side by side
+BENCHMARK(BM_TerrainRefineBox)->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})->Unit(benchmark::kMicrosecond);
 
 // Construction of the progressive mesh (manifold validation, stars, region grid) of the 3x
 // upsampled blanca TIN (806 k vertices, 1.6 M triangles), per input triangle: every build pays it.

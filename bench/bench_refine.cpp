@@ -48,6 +48,8 @@ Built& built(int which) {
     PyramidOptions po;
     po.post_spacing_m = data.post_spacing_m;
     b.pyramid = build_pyramid(b.model->pm, b.model->plane, po, [](const TileId&, const std::vector<uint8_t>&) {});
+    // The service saves the mesh here and refines the loaded one, whose forest is in compact()'s order.
+    b.model->pm.compact();
     return cache.emplace(which, std::move(b)).first->second;
 }
 

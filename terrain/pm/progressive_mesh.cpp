@@ -1188,22 +1188,98 @@ struct Reader {
 
 }  // namespace
 
-void ProgressiveMesh::save(const std::string& path) const {
-    // Dead nodes are not written. A node is dead when a child of it (or of a node below it) names
-    // another parent: an annealing move created it, the move was undone (it was expanded again)
-    // and a later collapse took the child. recollapse refuses such a node for good, so it carries
-    // nothing; the loader checks that links agree both ways, so the file holds only live nodes,
-    // renumbered in order (children keep smaller ids than their parents). A live node whose
-    // parent is dead becomes a root.
+// The order save() writes and compact() applies. Leaves keep their ids (they are the original
+// vertices, in the input's order). Dead nodes are dropped: a node is dead when a child of it (or
+// of a node below it) names another parent (an annealing move created it, the move was undone, it
+// was expanded again, and a later collapse took the child); recollapse refuses such a node for
+// good, so it carries nothing, and a live node whose parent is dead becomes a root. The live
+// collapse nodes follow tree by tree, each tree in post-order (children before their parent, as
+// load() requires), the trees sorted by the Morton code of their leaf box's centre. Ids given in
+// collapse order scatter the nodes of one area over the whole forest; in this order a box touches
+// a few runs of consecutive ids (see docs/benchmarks.md, box refine). Returns the live count.
+uint32_t ProgressiveMesh::forest_order(std::vector<uint32_t>& renumber, std::vector<uint32_t>& order) const {
     const uint32_t nn = uint32_t(nodes_.size()), nv = uint32_t(orig_.positions.size());
     std::vector<uint8_t> live(nn, 1);
     for (uint32_t id = nv; id < nn; ++id)
         for (uint32_t c : nodes_[id].child)
             if (nodes_[c].parent != id || !live[c]) live[id] = 0;
-    std::vector<uint32_t> renumber(nn, kNone);
-    uint32_t kept = 0;
-    for (uint32_t id = 0; id < nn; ++id)
-        if (live[id]) renumber[id] = kept++;
+    XYBox all = nv ? point_box(orig_.positions[0]) : XYBox{0, 0, 0, 0};
+    for (const Vec3& p : orig_.positions) all = box_union(all, point_box(p));
+    const double sx = 65535.0 / std::max(all.max_x - all.min_x, 1e-300);
+    const double sy = 65535.0 / std::max(all.max_y - all.min_y, 1e-300);
+    auto spread = [](uint32_t v) {  // 16 bits to the even bit positions of 32
+        v = (v | (v << 8)) & 0x00FF00FFu;
+        v = (v | (v << 4)) & 0x0F0F0F0Fu;
+        v = (v | (v << 2)) & 0x33333333u;
+        return (v | (v << 1)) & 0x55555555u;
+    };
+    auto cell = [](double t) { return uint32_t(std::clamp(t, 0.0, 65535.0)); };  // NaN -> 0
+    std::vector<std::pair<uint32_t, uint32_t>> roots;  // (Morton code, node)
+    for (uint32_t id = nv; id < nn; ++id) {
+        const uint32_t p = nodes_[id].parent;
+        if (!live[id] || (p != kNone && live[p])) continue;
+        const XYBox& b = nodes_[id].leaf_box;
+        const double cx = ((b.min_x + b.max_x) / 2 - all.min_x) * sx, cy = ((b.min_y + b.max_y) / 2 - all.min_y) * sy;
+        roots.push_back({spread(cell(cx)) | (spread(cell(cy)) << 1), id});
+    }
+    std::sort(roots.begin(), roots.end());
+    renumber.assign(nn, kNone);
+    order.clear();
+    for (uint32_t l = 0; l < nv; ++l) renumber[l] = l, order.push_back(l);
+    std::vector<std::pair<uint32_t, bool>> stack;
+    for (const auto& [code, root] : roots) {
+        stack.push_back({root, false});
+        while (!stack.empty()) {
+            const auto [x, done] = stack.back();
+            stack.pop_back();
+            if (done) {
+                renumber[x] = uint32_t(order.size());
+                order.push_back(x);
+                continue;
+            }
+            stack.push_back({x, true});
+            for (int k = 1; k >= 0; --k)
+                if (!is_leaf(nodes_[x].child[k])) stack.push_back({nodes_[x].child[k], false});
+        }
+    }
+    return uint32_t(order.size());
+}
+
+void ProgressiveMesh::compact() {
+    if (journal_) throw std::logic_error("progressive mesh: compact() while a journal is set (its node ids would go stale)");
+    std::vector<uint32_t> renumber, order;
+    const uint32_t kept = forest_order(renumber, order);
+    auto link = [&](uint32_t x) { return x == kNone ? kNone : renumber[x]; };
+    std::vector<CollapseNode> nodes(kept);
+    std::vector<uint8_t> vis(kept), err(kept), forced(kept);
+    for (uint32_t k = 0; k < kept; ++k) {
+        const uint32_t o = order[k];
+        nodes[k] = nodes_[o];
+        nodes[k].parent = link(nodes_[o].parent);
+        nodes[k].child = {link(nodes_[o].child[0]), link(nodes_[o].child[1])};
+        vis[k] = visible_[o];
+        err[k] = err_valid_[o];
+        forced[k] = forced_[o];
+    }
+    // copied into the old vectors so that they keep the capacity reserve_nodes() gave them
+    nodes_.assign(nodes.begin(), nodes.end());
+    visible_.assign(vis.begin(), vis.end());
+    vis_pos_.assign(kept, kNone);
+    stars_.assign(kept, StarRef{});
+    err_valid_.assign(kept, 0);
+    forced_.assign(forced.begin(), forced.end());
+    rebuild_from_cut();
+    std::copy(err.begin(), err.end(), err_valid_.begin());  // the same stars: cached errors still hold
+    forced_list_.clear();
+    for (uint32_t k = 0; k < kept; ++k)
+        if (forced_[k]) forced_list_.push_back(k);
+}
+
+void ProgressiveMesh::save(const std::string& path) const {
+    // In forest_order(): the file holds only live nodes (the loader checks that links agree both
+    // ways), children before their parents, each tree's nodes together.
+    std::vector<uint32_t> renumber, order;
+    const uint32_t kept = forest_order(renumber, order);
     auto link = [&](uint32_t x) { return x == kNone ? kNone : renumber[x]; };  // a dead parent: kNone
 
     Writer w;
@@ -1216,15 +1292,13 @@ void ProgressiveMesh::save(const std::string& path) const {
     w.put<uint32_t>(kept);
     for (const Vec3& p : orig_.positions) w.put(p.x), w.put(p.y), w.put(p.z);
     for (const Triangle& t : orig_.triangles) w.put(t[0]), w.put(t[1]), w.put(t[2]);
-    for (uint32_t id = 0; id < nn; ++id) {
-        if (!live[id]) continue;
+    for (uint32_t id : order) {
         const CollapseNode& n = nodes_[id];
         w.put(link(n.parent)), w.put(link(n.child[0])), w.put(link(n.child[1])), w.put(n.position_leaf);
         w.put(n.side[0]), w.put(n.side[1]), w.put(n.error);
         w.put(n.leaf_box.min_x), w.put(n.leaf_box.min_y), w.put(n.leaf_box.max_x), w.put(n.leaf_box.max_y);
     }
-    for (uint32_t id = 0; id < nn; ++id)
-        if (live[id]) w.buf.push_back(visible_[id] ? 1 : 0);
+    for (uint32_t id : order) w.buf.push_back(visible_[id] ? 1 : 0);
     const uint32_t crc = uint32_t(crc32(0L, w.buf.data(), uInt(w.buf.size())));
     w.put(crc);
     std::ofstream f(path, std::ios::binary | std::ios::trunc);

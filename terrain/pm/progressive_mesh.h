@@ -50,7 +50,8 @@ struct XYBox {
 constexpr uint32_t kNone = UINT32_MAX;
 
 // One node of the collapse forest. Nodes 0..n-1 are the original vertices (leaves); node n+k is the
-// k-th collapse ever made (so a node id also orders nodes by creation time).
+// k-th collapse made, until compact() (or a save and load) renumbers the forest for locality. A
+// child's id is always smaller than its parent's.
 struct CollapseNode {
     uint32_t parent = kNone;
     std::array<uint32_t, 2> child{kNone, kNone};  // child[0] moved onto child[1] (half-edge collapse)
@@ -181,8 +182,15 @@ public:
 
     // --- persistence: versioned binary file (original vertices and triangles, forest, current cut).
     // load() throws std::runtime_error with a clear message on a corrupt, truncated or foreign file.
+    // The file stores the forest in compact()'s order; a loaded mesh has the ids compact() gives.
     void save(const std::string& path) const;
     static ProgressiveMesh load(const std::string& path);
+    // Renumbers the forest for locality: leaves keep their ids, dead nodes (see forest_order) are
+    // dropped, and each tree's collapse nodes take consecutive ids in post-order, the trees in
+    // spatial (Morton) order, so a region's nodes sit together in memory. The mesh, the forest's
+    // shape and the cut stay the same under the new ids. Node ids held outside go stale; throws
+    // std::logic_error while a journal is set. Call it when a forest is built, before refinements.
+    void compact();
 
 private:
     struct StarRef {
@@ -209,6 +217,7 @@ private:
     void collect_region(const XYBox& region, std::vector<uint32_t>& out);
     void build_grid();
     void rebuild_from_cut();
+    uint32_t forest_order(std::vector<uint32_t>& renumber, std::vector<uint32_t>& order) const;
     void grow_node_arrays(size_t n);
 
     // star pool with power-of-two blocks and free lists

@@ -196,8 +196,11 @@ TEST(Anneal, AnnealedForestSavesLoadsAndStillRefines) {
         const std::string path = ::testing::TempDir() + "/annealed.tlpm";
         pm.save(path);
         ProgressiveMesh back = ProgressiveMesh::load(path);
-        EXPECT_TRUE(same_mesh(back.current_mesh(), pm.current_mesh()));
         EXPECT_LT(back.node_count(), pm.node_count());  // the dead nodes stayed out
+        ProgressiveMesh compacted = pm;  // the file holds compact()'s order
+        compacted.compact();
+        EXPECT_TRUE(same_mesh(back.current_mesh(), compacted.current_mesh()));
+        EXPECT_EQ(compacted.node_count(), back.node_count());
         // Saving the loaded model again writes the same bytes (nothing left to drop, same order).
         const std::string again = ::testing::TempDir() + "/annealed-again.tlpm";
         back.save(again);

@@ -128,13 +128,32 @@ int pm(const uint8_t* data, size_t size) {
         return 0;
     }
     ProgressiveMesh& p = *loaded;
-    // The file is a complete description: saving what was loaded gives the same bytes back.
+    // The file is a complete description: saving what was loaded writes the same records in the
+    // forest order save() uses (the same size: a loaded forest has no dead nodes), the loader takes
+    // that back with the same cut, and saving again gives the same bytes.
     static const int out_fd = memfd("fuzz-output");
-    const std::string out = write_fd(out_fd, nullptr, 0);
-    p.save(out);
-    std::ifstream in(out, std::ios::binary);
-    const std::vector<uint8_t> again((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    require(again == bytes, "PM: save(load(file)) differs from the file");
+    auto saved = [&](const ProgressiveMesh& m) {
+        const std::string out = write_fd(out_fd, nullptr, 0);
+        m.save(out);
+        std::ifstream in(out, std::ios::binary);
+        return std::make_pair(out, std::vector<uint8_t>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()));
+    };
+    const auto [out, again] = saved(p);
+    require(again.size() == bytes.size(), "PM: save(load(file)) is not the size of the file");
+    const ProgressiveMesh back = ProgressiveMesh::load(out);
+    require(saved(back).second == again, "PM: save(load(save(load(file)))) differs from save(load(file))");
+    auto cut_by_leaves = [](const ProgressiveMesh& m) {
+        std::vector<std::array<uint32_t, 3>> ts;
+        for (uint32_t t = 0; t < m.original().triangles.size(); ++t)
+            if (m.is_alive(t)) {
+                const auto c = m.current_triangle(t);
+                ts.push_back({m.node(c[0]).position_leaf, m.node(c[1]).position_leaf, m.node(c[2]).position_leaf});
+            } else {
+                ts.push_back({kNone, kNone, kNone});
+            }
+        return ts;
+    };
+    require(cut_by_leaves(back) == cut_by_leaves(p), "PM: the saved and reloaded cut differs");
     // Every cut the loader accepts must stay usable: refine everything, then coarsen it back.
     const Mesh& o = p.original();
     if (!o.positions.empty() && o.positions.size() <= 4096) {

@@ -426,11 +426,13 @@ size_t simplify_randomly(ProgressiveMesh& pm, size_t target_vertices, uint64_t s
 bool inside(const XYBox& b, Vec3 p) { return p.x >= b.min_x && p.x <= b.max_x && p.y >= b.min_y && p.y <= b.max_y; }
 }  // namespace
 
-TEST(ProgressiveMesh, RefineBoxToZeroErrorRestoresOriginalInside) {
+// compacted: the forest renumbered by compact() (as a saved and loaded one is) before the cycles
+static void refine_box_cycles(bool compacted) {
     ProgressiveMesh pm(blanca(80), SurfaceKind::terrain);
     const Mesh& o = pm.original();
     const long chi0 = euler_characteristic(o);
     simplify_randomly(pm, o.vertex_count() / 25, 11);
+    if (compacted) pm.compact();
     ASSERT_EQ(check_current(pm, chi0), "");
     const size_t coarse_faces = pm.face_count();
     const size_t nodes = pm.node_count();
@@ -475,6 +477,9 @@ TEST(ProgressiveMesh, RefineBoxToZeroErrorRestoresOriginalInside) {
             EXPECT_LE(pm.collapse_error(v), e);
         }
 }
+
+TEST(ProgressiveMesh, RefineBoxToZeroErrorRestoresOriginalInside) { refine_box_cycles(false); }
+TEST(ProgressiveMesh, RefineBoxToZeroErrorRestoresOriginalInsideCompacted) { refine_box_cycles(true); }
 
 TEST(ProgressiveMesh, CollapseErrorMeasuresLeavesAgainstTheStar) {
     // a flat grid with one raised interior vertex: collapsing it costs exactly its height
@@ -523,6 +528,8 @@ TEST(ProgressiveMesh, SaveLoadRoundTripAndCorruptFiles) {
         const uint32_t p = random_collapse_point(pm, rng);
         if (p != kNone) pm.force_expand(p);
     }
+    // save() writes the forest in compact()'s order; compacted first, the ids must match exactly
+    pm.compact();
     const std::string path = temp_path("pm_roundtrip.tlpm");
     pm.save(path);
     ProgressiveMesh back = ProgressiveMesh::load(path);
@@ -600,6 +607,98 @@ TEST(ProgressiveMesh, SaveLoadRoundTripAndCorruptFiles) {
     }
     std::remove(path.c_str());
     std::remove(bad.c_str());
+}
+
+// Per original triangle: alive, and its current corners as the original vertices whose positions
+// they carry. The same under any renumbering of the forest.
+std::vector<std::array<uint32_t, 4>> cut_by_leaves(const ProgressiveMesh& pm) {
+    std::vector<std::array<uint32_t, 4>> out;
+    for (uint32_t t = 0; t < pm.original().triangles.size(); ++t) {
+        const auto c = pm.current_triangle(t);
+        out.push_back(pm.is_alive(t) ? std::array<uint32_t, 4>{1, pm.node(c[0]).position_leaf, pm.node(c[1]).position_leaf,
+                                                                pm.node(c[2]).position_leaf}
+                                     : std::array<uint32_t, 4>{0, 0, 0, 0});
+    }
+    return out;
+}
+
+TEST(ProgressiveMesh, CompactRenumbersEachTreeInPostOrderAndKeepsTheMesh) {
+    ProgressiveMesh pm(blanca(60), SurfaceKind::terrain);
+    const Mesh& o = pm.original();
+    const long chi0 = euler_characteristic(o);
+    const uint32_t nv = uint32_t(o.vertex_count());
+    // collapses, out-of-order expansions, more collapses: undone nodes whose children collapse
+    // again elsewhere are dead, and compact() drops them
+    simplify_randomly(pm, nv / 10, 5);
+    std::mt19937_64 rng(8);
+    for (int i = 0; i < 150; ++i)
+        if (const uint32_t p = random_collapse_point(pm, rng); p != kNone) pm.force_expand(p);
+    simplify_randomly(pm, nv / 20, 6);
+    const auto before = cut_by_leaves(pm);
+    const size_t faces = pm.face_count(), visible = pm.visible_count(), nodes_before = pm.node_count();
+    const std::string path = temp_path("pm_compact.tlpm");
+    pm.save(path);  // written in compact()'s order, so the loaded mesh is what compact() must give
+    const ProgressiveMesh loaded = ProgressiveMesh::load(path);
+    std::remove(path.c_str());
+
+    pm.compact();
+    EXPECT_LT(pm.node_count(), nodes_before) << "this history leaves dead nodes";
+    EXPECT_EQ(cut_by_leaves(pm), before);
+    EXPECT_EQ(pm.face_count(), faces);
+    EXPECT_EQ(pm.visible_count(), visible);
+    ASSERT_EQ(check_current(pm, chi0), "");
+    ASSERT_EQ(pm.node_count(), loaded.node_count());
+    for (uint32_t id = 0; id < pm.node_count(); ++id) {
+        ASSERT_EQ(pm.node(id).parent, loaded.node(id).parent) << id;
+        ASSERT_EQ(pm.node(id).child, loaded.node(id).child) << id;
+        ASSERT_EQ(pm.is_visible(id), loaded.is_visible(id)) << id;
+    }
+    // leaves keep their ids; every tree's collapse nodes are consecutive, in post-order: child[0]'s
+    // subtree, then child[1]'s, then the node
+    std::vector<uint32_t> inner(pm.node_count(), 0);  // collapse nodes in the subtree
+    for (uint32_t id = 0; id < nv; ++id) ASSERT_EQ(pm.node(id).position_leaf, id);
+    for (uint32_t id = nv; id < pm.node_count(); ++id) {
+        const auto c = pm.node(id).child;
+        ASSERT_LT(c[0], id);
+        ASSERT_LT(c[1], id);
+        inner[id] = 1 + inner[c[0]] + inner[c[1]];
+        if (!pm.is_leaf(c[1])) {
+            ASSERT_EQ(c[1], id - 1);
+        }
+        if (!pm.is_leaf(c[0])) {
+            ASSERT_EQ(c[0], id - 1 - inner[c[1]]);
+        }
+    }
+    // the trees follow each other: each root ends the run its subtree fills
+    uint32_t next = nv;
+    for (uint32_t id = nv; id < pm.node_count(); ++id)
+        if (pm.node(id).parent == kNone) {
+            ASSERT_EQ(id + 1 - inner[id], next) << "root " << id;
+            next = id + 1;
+        }
+    EXPECT_EQ(next, pm.node_count());
+    // compacting again changes nothing
+    ProgressiveMesh again = pm;
+    again.compact();
+    for (uint32_t id = 0; id < pm.node_count(); ++id) ASSERT_EQ(again.node(id).parent, pm.node(id).parent);
+    // it keeps working: a box refined to 0 is the original inside it, and everything expands back
+    std::vector<ProgressiveMesh::Change> journal;
+    pm.set_journal(&journal);
+    EXPECT_THROW(pm.compact(), std::logic_error);
+    pm.set_journal(nullptr);
+    const Box3 bb = o.bounds();
+    const XYBox box{bb.min.x + 0.3 * (bb.max.x - bb.min.x), bb.min.y + 0.3 * (bb.max.y - bb.min.y),
+                    bb.min.x + 0.6 * (bb.max.x - bb.min.x), bb.min.y + 0.6 * (bb.max.y - bb.min.y)};
+    EXPECT_GT(pm.refine(box, 0), 0u);
+    ASSERT_EQ(check_current(pm, chi0), "");
+    for (uint32_t t = 0; t < o.triangles.size(); ++t) {
+        const Triangle& ot = o.triangles[t];
+        if (inside(box, o.positions[ot[0]]) && inside(box, o.positions[ot[1]]) && inside(box, o.positions[ot[2]])) {
+            ASSERT_EQ(pm.current_triangle(t), (std::array<uint32_t, 3>{ot[0], ot[1], ot[2]})) << t;
+        }
+    }
+    EXPECT_EQ(expand_all(pm), 0u);
+    EXPECT_EQ(current_set(pm), canonical_set(o.triangles));
 }
 
 // ---------------------------------------------------------------- journal, undo, region reads
