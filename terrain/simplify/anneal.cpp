@@ -538,6 +538,7 @@ AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& 
     double best_max = an.field_max(), best_e = e;
     size_t best_len = 0;
     const auto t_start = Clock::now();
+    const size_t work_start = energy.work();
     if (o.watch_error > 0 && best_max <= o.watch_error) r.watch_seconds = 0;
     double next_report = 1.0, temperature = t0, elapsed = 0;
     const size_t L = std::max<size_t>(1, o.moves_per_temperature);
@@ -598,7 +599,7 @@ AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& 
         if (repairs && r.moves >= next_repair) {
             // From the best state: after a repair the move log starts again (the repair's own
             // undo is its journal), so the state it leaves is the best one met so far.
-            const auto t_repair = Clock::now();
+            const size_t work_repair = energy.work();
             roll_back_to(best_len);
             log.clear();
             ++r.repairs;
@@ -610,11 +611,13 @@ AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& 
             e = an.energy();
             best_max = an.field_max(), best_e = e, best_len = 0;
             if (kept) r.best_seconds = seconds_since(t_start);
-            // Repairs take at most about half the time: the next one waits at least as many moves
+            // Repairs take at most about half the work: the next one waits at least as many moves
             // as this one cost (a repair measures hundreds of collapses; on a large mesh that is
-            // more than repair_every moves).
-            const double repair_s = seconds_since(t_repair), move_s = seconds_since(t_start) / double(r.moves);
-            next_repair = r.moves + std::max<size_t>(o.repair_every, size_t(repair_s / std::max(move_s, 1e-9)));
+            // more than repair_every moves). Counted in distance evaluations, not seconds: a clock
+            // would make the schedule, and so the result of a fixed seed, depend on the machine's load.
+            const double repair_w = double(energy.work() - work_repair);
+            const double move_w = double(energy.work() - work_start) / double(r.moves);
+            next_repair = r.moves + std::max<size_t>(o.repair_every, size_t(repair_w / std::max(move_w, 1e-9)));
         }
     }
     r.final_temperature = temperature;

@@ -162,6 +162,7 @@ void SaEnergy::fill_geo(uint32_t t, TriGeo& g) const {
 // general: squared 3D distance; terrain: squared vertical distance to the triangle's plane, with
 // `inside` = the smallest xy barycentric coordinate (>= 0 when the triangle holds p in xy).
 double SaEnergy::leaf_value(Vec3 p, const TriGeo& g, double& inside) const {
+    ++work_;
     if (!terrain_) return sq_dist(p, g.a, g.b, g.c);
     const double area = signed_area2_xy(g.a, g.b, g.c);
     if (!(area > 0)) {
@@ -285,6 +286,7 @@ void SaEnergy::backward_of(uint32_t t, double& max2, double& sum) const {
     sum = 0;
     if (!pm_.is_alive(t)) return;
     const auto c = pm_.current_triangle(t);
+    work_ += bary_.size();
     const Vec3 a = pm_.position(c[0]), b = pm_.position(c[1]), d = pm_.position(c[2]);
     const Triangle& h = pm_.original().triangles[t];
     const uint32_t seeds[6] = {pm_.node(c[0]).position_leaf, pm_.node(c[1]).position_leaf,

@@ -87,6 +87,10 @@ public:
     size_t forward_samples() const { return leaf_d2_.size(); }
     size_t backward_samples_per_triangle() const { return bary_.size(); }
     size_t leaves_visited() const { return visited_; }   // statistics: forward leaf visits so far
+    // Distance evaluations so far (forward leaves measured plus backward samples): a measure of
+    // work that, unlike a clock, is the same on every run, so schedules built on it keep a fixed
+    // seed's output fixed.
+    size_t work() const { return work_; }
 
 private:
     struct TriGeo {
@@ -154,6 +158,7 @@ private:
     std::vector<double> ctr2_;
     std::vector<uint32_t> geo_id_, cgeo_id_;
     size_t visited_ = 0;
+    mutable size_t work_ = 0;
 };
 
 }  // namespace terrain

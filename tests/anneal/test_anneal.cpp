@@ -3,6 +3,10 @@
 // terrain never flips, and the annealed mesh is never worse than its QEM start (true Hausdorff).
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <thread>
+#include <tuple>
+
 #include <fstream>
 #include <iterator>
 
@@ -111,6 +115,29 @@ TEST(Anneal, SameSeedSameMeshDifferentSeedDifferentMesh) {
     const Mesh a = run(42), b = run(42), c = run(43);
     EXPECT_TRUE(same_mesh(a, b));
     EXPECT_FALSE(same_mesh(a, c));
+}
+
+// With the defaults (best state kept, repair moves, the measurer's guard) a seed gives one result:
+// the repairs are scheduled by counted work, not by the clock, so a second run that is slowed down
+// (here by a progress callback that sleeps, called about once per second) must still match.
+TEST(Anneal, SameSeedSameMeshWithRepairsEvenWhenSlowed) {
+    auto run = [](bool slow) {
+        ProgressiveMesh pm(cow(), SurfaceKind::general);
+        simplify_qem(pm, 116);
+        AnnealOptions o;
+        o.max_moves = moves(3000);
+        o.repair_every = 150;
+        o.seed = 9;
+        if (slow) o.progress = [](const AnnealProgress&) { std::this_thread::sleep_for(std::chrono::milliseconds(400)); };
+        const AnnealResult r = anneal(pm, o);
+        return std::make_tuple(pm.current_mesh(), r.repairs, r.repair_collapses_evaluated);
+    };
+    const auto [a, ra, ea] = run(false);
+    const auto [b, rb, eb] = run(true);
+    EXPECT_GT(ra, 1u);
+    EXPECT_EQ(ra, rb);
+    EXPECT_EQ(ea, eb);
+    EXPECT_TRUE(same_mesh(a, b));
 }
 
 TEST(Anneal, RandomInitKeepsSizeAndManifold) {
