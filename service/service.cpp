@@ -328,6 +328,12 @@ void Service::run_build(const JobRecord& job, const JobQueue::Report& report, co
         } catch (const ApiError&) {
             throw JobCancelled();  // deleted while building
         }
+        // A build that runs again after a restart may have published before it (killed after its
+        // record, before its job was marked done): the dirs that record named are superseded.
+        std::vector<std::string> superseded;
+        if (rec.contains("base") && rec["base"].is_string()) superseded.push_back("base-" + rec["base"].get<std::string>());
+        for (const json& l : rec.value("layers", json::array()))
+            if (l.contains("layer") && l["layer"].is_string()) superseded.push_back("layer-" + l["layer"].get<std::string>());
         const std::string base = new_id();
         rename_durable(out, storage_.terrain_dir(tid) + "/base-" + base);
         out.clear();
@@ -346,6 +352,7 @@ void Service::run_build(const JobRecord& job, const JobQueue::Report& report, co
                           {"measured_error", s.measured_error},
                           {"extra", s.extra}};
         store_record(tid, rec);  // the complete marker: from here on the terrain is served
+        for (const std::string& d : superseded) storage_.remove_tree_atomic(storage_.terrain_dir(tid) + "/" + d);
     } catch (const std::exception& e) {
         std::error_code ec;
         if (!out.empty()) fs::remove_all(out, ec);

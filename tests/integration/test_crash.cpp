@@ -147,7 +147,9 @@ TEST(CrashConsistency, KillNineAtRandomPointsOfUploadAndBuildCycles) {
         std::this_thread::sleep_for(std::chrono::duration<double>(delay));
         s.kill9();
         upload.join();
-        if (r.status == 202) accepted.insert(r.json()["id"].get<std::string>());
+        // A kill can also land between the 202's header and its body: the client then has no id.
+        const json body = r.status == 202 ? r.json() : json();
+        if (body.is_object() && body.contains("id") && body["id"].is_string()) accepted.insert(body["id"].get<std::string>());
         else ++killed_before_202;
         ASSERT_TRUE(s.start());
         check_consistent(s, ready);
