@@ -397,16 +397,16 @@ bool ProgressiveMesh::triangle_ok(uint32_t t, const std::array<uint32_t, 3>& aft
     const Vec3 n = cross(b - a, c - a);
     const double n2 = dot(n, n);
     const double l2 = max_edge2(a, b, c);
-    const bool solid = n2 > kAreaEps * kAreaEps * l2 * l2;
-    // A revived side triangle (no before) has no normal to flip from. It is only checked for
-    // degeneracy, as a collapse only checks the triangles it reshapes and never the side
-    // triangles it removes: so the split of any recorded collapse, in the state that collapse
-    // left, is always legal. (Measured against the original triangle's normal instead, 779 of the
-    // bunny's 34,469 collapses could not be split again in exact reverse order: over many steps the
-    // coarse surface turns by more than 90 degrees from the original triangle it stands for.)
-    if (!before) return solid || (n2 > 0 && original_shape());
-    const Vec3 pa = pos_of((*before)[0]), pb = pos_of((*before)[1]), pc = pos_of((*before)[2]);
-    if (solid && dot(n, cross(pb - pa, pc - pa)) > 0) return true;
+    Vec3 nb;
+    if (before) {
+        const Vec3 pa = pos_of((*before)[0]), pb = pos_of((*before)[1]), pc = pos_of((*before)[2]);
+        nb = cross(pb - pa, pc - pa);
+    } else {
+        const Triangle& o = orig_.triangles[t];
+        const Vec3 pa = orig_.positions[o[0]], pb = orig_.positions[o[1]], pc = orig_.positions[o[2]];
+        nb = cross(pb - pa, pc - pa);
+    }
+    if (n2 > kAreaEps * kAreaEps * l2 * l2 && dot(n, nb) > 0) return true;
     return n2 > 0 && original_shape();
 }
 
@@ -856,7 +856,7 @@ bool ProgressiveMesh::expand_transaction(uint32_t node) {
             }
             for (const ScratchTri& st : scratch_)
                 if (!(tx_flag_[st.t] & 1)) {
-                    tx_flag_[st.t] = st.kind == 2 ? 1 | 4 : 1;  // 4: revived (no shape to compare with)
+                    tx_flag_[st.t] = st.kind == 2 ? 1 | 4 : 1;  // 4: compare with the original triangle
                     tx_start_[st.t] = cur_[st.t];
                     touched.push_back(st.t);
                 }

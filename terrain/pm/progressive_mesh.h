@@ -30,8 +30,7 @@ namespace terrain {
 
 // terrain: a 2.5D TIN; no triangle may have signed xy area <= 0, and a border vertex may only be
 // removed when it lies on the straight border line between its border neighbours (no post may
-// fall outside the mesh). general: a closed or bordered manifold; no face normal may flip (a triangle
-// an operation reshapes must keep facing the way it did; one a split revives must not be degenerate).
+// fall outside the mesh). general: a closed or bordered manifold; no face normal may flip.
 enum class SurfaceKind : uint8_t { terrain, general };
 
 // Thrown when an operation finds that a step cannot be taken back, which a forest built by these

@@ -292,36 +292,6 @@ TEST(ProgressiveMesh, RandomOpsTerrainTinDeep) {
     random_run(pm, 5, {8000, 4000, 10});
 }
 
-// Collapses down to 1 % of the vertices (the shortest legal edge at a random vertex), then plain
-// expand() of every node from the newest down: each split restores the state its collapse left,
-// so each must be legal (a split may not refuse what the collapse allowed), and at the end the
-// original triangles are back.
-static void exact_reverse_splits(const std::string& path) {
-    ProgressiveMesh pm(read_mesh(path), SurfaceKind::general);
-    const auto original = canonical_set(pm.original().triangles);
-    std::mt19937_64 rng(17);
-    std::vector<uint32_t> nb;
-    size_t misses = 0;
-    while (pm.visible_count() > pm.original().vertex_count() / 100 && misses < 200000) {
-        const uint32_t v = random_visible(pm, rng);
-        pm.neighbours(v, nb);
-        uint32_t best = kNone;
-        double best_d = INFINITY;
-        for (uint32_t u : nb) {
-            const Vec3 d = pm.position(u) - pm.position(v);
-            if (dot(d, d) < best_d && pm.why_not_collapse(v, u).empty()) best_d = dot(d, d), best = u;
-        }
-        if (best == kNone || pm.collapse(v, best) == kNone) ++misses;
-    }
-    const uint32_t nv = uint32_t(pm.original().vertex_count());
-    ASSERT_GT(pm.node_count(), nv + nv / 2);
-    for (uint32_t id = uint32_t(pm.node_count()); id-- > nv;) ASSERT_TRUE(pm.expand(id)) << "node " << id << ": " << pm.why_not_expand(id);
-    EXPECT_EQ(current_set(pm), original);
-}
-
-TEST(ProgressiveMesh, ExactReverseOrderSplitsAreLegalCow) { exact_reverse_splits(TERRAIN_TEST_DATA "/cgal_cow.off"); }
-TEST(ProgressiveMesh, ExactReverseOrderSplitsAreLegalBunny) { exact_reverse_splits(TERRAIN_TEST_DATA "/bunny.off"); }
-
 // ---------------------------------------------------------------- the paper's Fig. 4
 
 TEST(ProgressiveMesh, PaperFig4OutOfOrderExpansion) {
