@@ -1213,7 +1213,9 @@ uint32_t ProgressiveMesh::forest_order(std::vector<uint32_t>& renumber, std::vec
         v = (v | (v << 2)) & 0x33333333u;
         return (v | (v << 1)) & 0x55555555u;
     };
-    auto cell = [](double t) { return uint32_t(std::clamp(t, 0.0, 65535.0)); };  // NaN -> 0
+    // A loaded file's leaf boxes are not checked for finiteness: NaN and out-of-range values must
+    // not reach the integer conversion (undefined behaviour). NaN and below 0 -> 0.
+    auto cell = [](double t) { return t > 0 ? (t < 65535.0 ? uint32_t(t) : 65535u) : 0u; };
     std::vector<std::pair<uint32_t, uint32_t>> roots;  // (Morton code, node)
     for (uint32_t id = nv; id < nn; ++id) {
         const uint32_t p = nodes_[id].parent;
