@@ -214,7 +214,12 @@ public:
                 if (pm_.is_visible(c) && !pm_.is_leaf(c)) split(c);
         }
         std::pair<uint32_t, uint32_t> e;
-        while (pm_.face_count() > f0) {
+        // A forced split may cascade into thousands of expansions (far from a greedy start, on a
+        // random cut of a large terrain); collapsing those back one measured candidate set at a
+        // time is quadratic in the overshoot, and each trial leaves a node behind. Such a repair
+        // is dropped: the split area has to be small for its collapses to be worth measuring.
+        const bool small = pm_.face_count() <= limit;
+        while (small && pm_.face_count() > f0) {
             const bool border = pm_.face_count() - f0 == 1;
             // the visible nodes the splits made, and their rings
             near_.clear();

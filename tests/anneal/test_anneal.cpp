@@ -160,6 +160,27 @@ TEST(Anneal, RandomInitKeepsSizeAndManifold) {
     EXPECT_GT(r.accepted, 0u);
 }
 
+// Far from a greedy start a repair's forced split can cascade into thousands of expansions; they
+// used to be collapsed back one measured candidate set at a time (quadratic, a node left behind per
+// trial): on this 100 x 100 post TIN at 2 % the first repair made 2.9 M nodes and ran for minutes.
+// Such a repair is now dropped, so the forest grows by about a node per move.
+TEST(Anneal, RepairsFromARandomTerrainStartStayLocal) {
+    const Mesh tin = terrain::testing::ascii_grid_tin(TERRAIN_SAMPLES "/blanca.asc", 100, 100);
+    ProgressiveMesh pm(tin, SurfaceKind::terrain);
+    const size_t target = tin.triangles.size() / 50;
+    simplify_random(pm, target, 1);
+    ASSERT_EQ(pm.face_count(), target);
+    const size_t n0 = pm.node_count();
+    AnnealOptions o = raw(moves(3000), 1);
+    o.keep_best = true;  // repairs start from the best state
+    o.repair_every = 100;
+    const AnnealResult r = anneal(pm, o);
+    EXPECT_GT(r.repairs, 0u);
+    EXPECT_EQ(pm.face_count(), target);
+    EXPECT_EQ(count_non_ccw_xy(pm.current_mesh()), 0u);
+    EXPECT_LT(pm.node_count() - n0, 20 * o.max_moves) << r.repairs << " repairs";
+}
+
 TEST(Anneal, NeverWorseThanQemStartOnCow) {
     for (size_t target : {58u, 116u}) {  // 1 % and 2 % of 5804 faces
         ProgressiveMesh pm(cow(), SurfaceKind::general);
