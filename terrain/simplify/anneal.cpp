@@ -210,8 +210,18 @@ public:
                 if (en_.max_error() < m0) break;
             }
         } else if (w.triangle != kNone && pm_.is_alive(w.triangle)) {
-            for (uint32_t c : pm_.current_triangle(w.triangle))
-                if (pm_.is_visible(c) && !pm_.is_leaf(c)) split(c);
+            // A backward sample: its triangle changes only when a corner's tree is split down to
+            // the original corner it stands for, which may take several splits (far from a greedy
+            // start, deep trees): split the corners' representatives in turn until the max drops.
+            const Triangle& h = pm_.original().triangles[w.triangle];
+            for (int k = 0; k < 64 && pm_.face_count() < limit; ++k) {
+                bool any = false;
+                for (int i = 0; i < 3 && !any; ++i) {
+                    const uint32_t rep = pm_.representative(h[(k + i) % 3]);
+                    any = rep != kNone && !pm_.is_leaf(rep) && split(rep);
+                }
+                if (!any || en_.max_error() < m0) break;
+            }
         }
         std::pair<uint32_t, uint32_t> e;
         // A forced split may cascade into thousands of expansions (far from a greedy start, on a
