@@ -394,9 +394,6 @@ bool ProgressiveMesh::triangle_ok(uint32_t t, const std::array<uint32_t, 3>& aft
         if (a2 > kAreaEps * max_edge2_xy(a, b, c)) return true;
         return a2 > 0 && original_shape();
     }
-    const Vec3 n = cross(b - a, c - a);
-    const double n2 = dot(n, n);
-    const double l2 = max_edge2(a, b, c);
     Vec3 nb;
     if (before) {
         const Vec3 pa = pos_of((*before)[0]), pb = pos_of((*before)[1]), pc = pos_of((*before)[2]);
@@ -406,9 +403,21 @@ bool ProgressiveMesh::triangle_ok(uint32_t t, const std::array<uint32_t, 3>& aft
         const Vec3 pa = orig_.positions[o[0]], pb = orig_.positions[o[1]], pc = orig_.positions[o[2]];
         nb = cross(pb - pa, pc - pa);
     }
-    if (n2 > kAreaEps * kAreaEps * l2 * l2 && dot(n, nb) > 0) return true;
-    return n2 > 0 && original_shape();
+    return normal_ok(t, after, nb);
 }
+
+// General meshes: triangle t with corners `after` is not degenerate and faces the way `reference`
+// does (or is the original triangle itself, which is valid whatever the reference says).
+bool ProgressiveMesh::normal_ok(uint32_t t, const std::array<uint32_t, 3>& after, Vec3 reference) const {
+    const Vec3 a = pos_of(after[0]), b = pos_of(after[1]), c = pos_of(after[2]);
+    const Vec3 n = cross(b - a, c - a);
+    const double n2 = dot(n, n);
+    const double l2 = max_edge2(a, b, c);
+    if (n2 > kAreaEps * kAreaEps * l2 * l2 && dot(n, reference) > 0) return true;
+    const Triangle& o = orig_.triangles[t];
+    return n2 > 0 && leaf_of(after[0]) == o[0] && leaf_of(after[1]) == o[1] && leaf_of(after[2]) == o[2];
+}
+
 
 // Edge-manifold and duplicate test around `centre` over the scratch triangles that contain it:
 // each directed edge centre->x and x->centre at most once, and the two triangles on an edge
@@ -583,22 +592,28 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
     }
     // the side triangles revive, their third corner traced up to the cut (paper III.B, case (1))
     uint32_t rel[2] = {kNone, kNone};
+    Vec3 side_normal[2];  // the shape each side triangle died in (see CollapseNode::relevant)
     int nside = 0;
-    for (uint32_t sd : nodes_[p].side) {
+    for (int j = 0; j < 2; ++j) {
+        const uint32_t sd = nodes_[p].side[j];
         if (sd == kNone) continue;
         if (alive_[sd]) return "side triangle already alive";
         ScratchTri s{sd, {}, 2};
         int na = 0, nb = 0;
         uint32_t r = kNone;
+        Vec3 died[3];
         for (int i = 0; i < 3; ++i) {
             uint32_t x = orig_.triangles[sd][i];
             while (parent_[x] != p && !visible_[x]) x = parent_[x];
             s.c[i] = x;
-            if (x == a) ++na;
-            else if (x == b) ++nb;
-            else r = x;
+            if (x == a) ++na, died[i] = npos_[a];
+            else if (x == b) ++nb, died[i] = npos_[b];
+            else r = x, died[i] = nodes_[p].relevant[j] != kNone ? orig_.positions[nodes_[p].relevant[j]] : Vec3{};
         }
         if (na != 1 || nb != 1) return "relevant vertex inside the split";
+        if (nodes_[p].relevant[j] == kNone)  // no record (a version-1 file): the original triangle
+            for (int i = 0; i < 3; ++i) died[i] = orig_.positions[orig_.triangles[sd][i]];
+        side_normal[nside] = cross(died[1] - died[0], died[2] - died[0]);
         rel[nside++] = r;
         scratch_.push_back(s);
     }
@@ -608,9 +623,16 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
         return "relevant vertices coincide";
     }
     const char* why = nullptr;
+    int side_seen = 0;
     for (const ScratchTri& s : scratch_) {
         if (!geometry) break;
-        const bool ok = s.kind == 2 ? triangle_ok(s.t, s.c, nullptr) : triangle_ok(s.t, s.c, &cur_[s.t]);
+        // A revived side triangle must face the way it did when it died, as a changed triangle must
+        // face the way it does now: in exact reverse order every split is then legal again.
+        const bool recorded = s.kind == 2 && kind_ == SurfaceKind::general && !sides_face_originals_;
+        const bool ok = s.kind != 2 ? triangle_ok(s.t, s.c, &cur_[s.t])
+                        : recorded  ? normal_ok(s.t, s.c, side_normal[side_seen])
+                                    : triangle_ok(s.t, s.c, nullptr);
+        side_seen += s.kind == 2;
         if (!ok) {
             why = "flips triangle";
             if (!blockers) break;
@@ -658,7 +680,8 @@ std::string ProgressiveMesh::why_not_recollapse(uint32_t p) const {
 // ---------------------------------------------------------------- operations
 
 void ProgressiveMesh::apply_collapse(uint32_t from, uint32_t to, uint32_t q) {
-    if (q == nodes_.size()) {
+    const bool created = q == nodes_.size();
+    if (created) {
         reserve_nodes(q + 2);
         nodes_.emplace_back();
         parent_.push_back(kNone);
@@ -669,6 +692,9 @@ void ProgressiveMesh::apply_collapse(uint32_t from, uint32_t to, uint32_t q) {
     nq.child = {from, to};
     nq.position_leaf = nodes_[to].position_leaf;
     nq.side = e_tris_;
+    if (created)  // a record is made once: a recollapse under the same id keeps it
+        for (int j = 0; j < 2; ++j)
+            nq.relevant[j] = e_tris_[j] == kNone ? kNone : nodes_[e_third_[j]].position_leaf;
     nq.leaf_box = box_union(nodes_[from].leaf_box, nodes_[to].leaf_box);
     nq.error = 0;
     err_valid_[q] = 0;
@@ -1158,9 +1184,12 @@ size_t ProgressiveMesh::coarsen_transaction(const std::vector<uint32_t>& candida
 namespace {
 
 constexpr char kMagic[4] = {'T', 'L', 'P', 'M'};
-constexpr uint32_t kVersion = 1;
+// Version 2 adds each node's recorded relevant vertices (CollapseNode::relevant); version 1 files
+// still load, their nodes without a record.
+constexpr uint32_t kVersion = 2;
 constexpr size_t kHeader = 4 + 4 + 4 + 4 + 4 + 4;  // magic, version, kind, #vertices, #triangles, #nodes
-constexpr size_t kNodeBytes = 4 * 6 + 4 + 8 * 4;
+constexpr size_t kNodeBytesV1 = 4 * 6 + 4 + 8 * 4;
+constexpr size_t kNodeBytes = kNodeBytesV1 + 4 * 2;
 
 struct Writer {
     std::vector<unsigned char> buf;
@@ -1299,6 +1328,7 @@ void ProgressiveMesh::save(const std::string& path) const {
         w.put(link(n.parent)), w.put(link(n.child[0])), w.put(link(n.child[1])), w.put(n.position_leaf);
         w.put(n.side[0]), w.put(n.side[1]), w.put(n.error);
         w.put(n.leaf_box.min_x), w.put(n.leaf_box.min_y), w.put(n.leaf_box.max_x), w.put(n.leaf_box.max_y);
+        w.put(n.relevant[0]), w.put(n.relevant[1]);
     }
     for (uint32_t id : order) w.buf.push_back(visible_[id] ? 1 : 0);
     const uint32_t crc = uint32_t(crc32(0L, w.buf.data(), uInt(w.buf.size())));
@@ -1319,12 +1349,13 @@ ProgressiveMesh ProgressiveMesh::load(const std::string& path) {
     Reader r{buf.data() + 4, buf.size() - 4};
     try {
         const uint32_t version = r.get<uint32_t>();
-        if (version != kVersion)
+        if (version != 1 && version != kVersion)
             throw std::runtime_error("unsupported progressive mesh file version " + std::to_string(version));
+        const size_t node_bytes = version == 1 ? kNodeBytesV1 : kNodeBytes;
         const uint32_t kind = r.get<uint32_t>();
         if (kind > 1) throw std::runtime_error("bad surface kind " + std::to_string(kind));
         const uint64_t nv = r.get<uint32_t>(), nt = r.get<uint32_t>(), nn = r.get<uint32_t>();
-        const uint64_t expect = kHeader + nv * 24 + nt * 12 + nn * (kNodeBytes + 1) + 4;
+        const uint64_t expect = kHeader + nv * 24 + nt * 12 + nn * (node_bytes + 1) + 4;
         if (buf.size() < expect) throw std::runtime_error("truncated progressive mesh file");
         if (buf.size() > expect) throw std::runtime_error("trailing bytes after the progressive mesh");
         const uint32_t stored = [&] {
@@ -1359,7 +1390,11 @@ ProgressiveMesh ProgressiveMesh::load(const std::string& path) {
             n.error = r.get<float>();
             n.leaf_box.min_x = r.get<double>(), n.leaf_box.min_y = r.get<double>();
             n.leaf_box.max_x = r.get<double>(), n.leaf_box.max_y = r.get<double>();
+            if (version >= 2) n.relevant[0] = r.get<uint32_t>(), n.relevant[1] = r.get<uint32_t>();
             const std::string at = "node " + std::to_string(id) + ": ";
+            for (int j = 0; j < 2; ++j)
+                if (n.relevant[j] != kNone && (n.relevant[j] >= nv || n.side[j] == kNone))
+                    throw std::runtime_error(at + "relevant vertex out of range");
             if (n.parent != kNone && (n.parent >= nn || n.parent <= id)) throw std::runtime_error(at + "bad parent");
             if (n.position_leaf >= nv) throw std::runtime_error(at + "position leaf out of range");
             if (id < nv) {

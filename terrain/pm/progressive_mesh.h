@@ -57,6 +57,11 @@ struct CollapseNode {
     std::array<uint32_t, 2> child{kNone, kNone};  // child[0] moved onto child[1] (half-edge collapse)
     uint32_t position_leaf = kNone;              // original vertex whose position the node carries
     std::array<uint32_t, 2> side{kNone, kNone};  // original triangles that died at the collapse (kNone on a border)
+    // The paper's relevant vertices r1, r2 as recorded when the collapse was made: the position
+    // leaves of side[i]'s third corner then. With the children they give the shape each side
+    // triangle had when it died, which its expansion is checked against (kNone: unknown, from a
+    // version-1 file; the original triangle's normal is used).
+    std::array<uint32_t, 2> relevant{kNone, kNone};
     float error = 0;                             // ET(v): collapse error of the tree rooted here
     XYBox leaf_box{};                            // xy bounds of the tree's leaves (for region queries)
 };
@@ -115,8 +120,15 @@ public:
     // new node id, or kNone (and changes nothing) when illegal.
     uint32_t collapse(uint32_t from, uint32_t to);
     std::string why_not_expand(uint32_t node) const;
-    // Vertex split of a visible collapse point; false (and nothing changed) when illegal.
+    // Vertex split of a visible collapse point; false (and nothing changed) when illegal. General
+    // meshes: a revived side triangle must face the way it did when the collapse was recorded (see
+    // CollapseNode::relevant), so a forest expands again in exact reverse order.
     bool expand(uint32_t node);
+    // Stricter, for a search (the annealer turns it on): a revived side triangle must also face the
+    // way its original triangle does. States with a triangle turned against its piece of the
+    // original surface are valid meshes but poor places for annealing to pass through.
+    void set_sides_face_originals(bool on) { sides_face_originals_ = on; }
+    bool sides_face_originals() const { return sides_face_originals_; }
     // Expands the blocking neighbours first, then `node`. False (and nothing changed) if it still fails.
     // Policy (Hoppe's force_vsplit, made transactional): expand `node` checking topology only, then
     // keep expanding the nodes a topological refusal names (the representative shared by both side
@@ -208,6 +220,8 @@ private:
     const char* check_expand(uint32_t p, std::vector<uint32_t>* blockers, bool geometry) const;
     const char* check_fan(uint32_t centre, int& links) const;
     bool triangle_ok(uint32_t t, const std::array<uint32_t, 3>& after, const std::array<uint32_t, 3>* before) const;
+    bool normal_ok(uint32_t t, const std::array<uint32_t, 3>& after, Vec3 reference) const;
+    Vec3 recorded_side_normal(uint32_t p, int i) const;
     void apply_collapse(uint32_t from, uint32_t to, uint32_t q);
     void apply_expand(uint32_t p);
     bool expand_transaction(uint32_t node);
@@ -231,6 +245,7 @@ private:
 
     Mesh orig_;
     SurfaceKind kind_ = SurfaceKind::terrain;
+    bool sides_face_originals_ = false;
     std::vector<CollapseNode> nodes_;
     std::vector<uint32_t> parent_;  // = nodes_[v].parent, dense for the tree walks
     std::vector<Vec3> npos_;        // = position(v), dense for the geometric checks

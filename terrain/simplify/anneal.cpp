@@ -518,6 +518,14 @@ AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& 
     }
 
     Annealer an(pm, energy, o);
+    // Revived triangles must face like their originals while annealing (see set_sides_face_originals);
+    // the caller's setting comes back however this returns.
+    struct SidesGuard {
+        ProgressiveMesh& pm;
+        bool was;
+        ~SidesGuard() { pm.set_sides_face_originals(was); }
+    } sides_guard{pm, pm.sides_face_originals()};
+    pm.set_sides_face_originals(true);
     double e = an.energy();
     r.initial_energy = e;
     r.initial_field_hausdorff = an.field_max();

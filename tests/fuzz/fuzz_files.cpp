@@ -129,8 +129,9 @@ int pm(const uint8_t* data, size_t size) {
     }
     ProgressiveMesh& p = *loaded;
     // The file is a complete description: saving what was loaded writes the same records in the
-    // forest order save() uses (the same size: a loaded forest has no dead nodes), the loader takes
-    // that back with the same cut, and saving again gives the same bytes.
+    // forest order save() uses (the same size: a loaded forest has no dead nodes; a version-1 file
+    // comes back as version 2, 8 bytes more per node), the loader takes that back with the same
+    // cut, and saving again gives the same bytes.
     static const int out_fd = memfd("fuzz-output");
     auto saved = [&](const ProgressiveMesh& m) {
         const std::string out = write_fd(out_fd, nullptr, 0);
@@ -139,7 +140,10 @@ int pm(const uint8_t* data, size_t size) {
         return std::make_pair(out, std::vector<uint8_t>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()));
     };
     const auto [out, again] = saved(p);
-    require(again.size() == bytes.size(), "PM: save(load(file)) is not the size of the file");
+    uint32_t version = 0;
+    std::memcpy(&version, bytes.data() + 4, 4);  // the loader accepted it: at least a header
+    const size_t grown = version == 1 ? 8 * p.node_count() : 0;
+    require(again.size() == bytes.size() + grown, "PM: save(load(file)) is not the size of the file");
     const ProgressiveMesh back = ProgressiveMesh::load(out);
     require(saved(back).second == again, "PM: save(load(save(load(file)))) differs from save(load(file))");
     auto cut_by_leaves = [](const ProgressiveMesh& m) {

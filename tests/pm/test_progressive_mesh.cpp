@@ -545,6 +545,7 @@ TEST(ProgressiveMesh, SaveLoadRoundTripAndCorruptFiles) {
         ASSERT_EQ(a.parent, b.parent);
         ASSERT_EQ(a.child, b.child);
         ASSERT_EQ(a.side, b.side);
+        ASSERT_EQ(a.relevant, b.relevant);
         ASSERT_EQ(a.position_leaf, b.position_leaf);
         ASSERT_EQ(a.leaf_box.min_x, b.leaf_box.min_x);
         ASSERT_EQ(back.is_visible(i), pm.is_visible(i));
@@ -581,7 +582,7 @@ TEST(ProgressiveMesh, SaveLoadRoundTripAndCorruptFiles) {
             if (!pm.is_visible(v)) hidden = v;
         ASSERT_NE(hidden, kNone);
         std::vector<char> cut = bytes;
-        const size_t vis_at = 24 + nv * 24 + nt * 12 + nn * 60;
+        const size_t vis_at = 24 + nv * 24 + nt * 12 + nn * 68;
         ASSERT_EQ(vis_at + nn + 4, cut.size());
         cut[vis_at + hidden] = 1;
         const uint32_t crc = uint32_t(crc32(0L, reinterpret_cast<const Bytef*>(cut.data()), uInt(cut.size() - 4)));
@@ -599,14 +600,77 @@ TEST(ProgressiveMesh, SaveLoadRoundTripAndCorruptFiles) {
         ASSERT_NE(b, kNone);
         std::vector<char> side = bytes;
         const uint32_t other = pm.node(b).side[0];
-        std::memcpy(side.data() + 24 + nv * 24 + nt * 12 + size_t(a) * 60 + 16, &other, 4);
+        std::memcpy(side.data() + 24 + nv * 24 + nt * 12 + size_t(a) * 68 + 16, &other, 4);
         const uint32_t crc = uint32_t(crc32(0L, reinterpret_cast<const Bytef*>(side.data()), uInt(side.size() - 4)));
         std::memcpy(side.data() + side.size() - 4, &crc, 4);
         write_all(bad, side);
         EXPECT_NE(load_error(bad).find("is not one its collapse removed"), std::string::npos) << load_error(bad);
     }
+    // a relevant vertex out of range
+    {
+        const size_t nv = pm.original().vertex_count(), nt = pm.original().triangles.size();
+        std::vector<char> rel = bytes;
+        const uint32_t far = uint32_t(nv);
+        std::memcpy(rel.data() + 24 + nv * 24 + nt * 12 + nv * 68 + 60, &far, 4);  // the first collapse node
+        const uint32_t crc = uint32_t(crc32(0L, reinterpret_cast<const Bytef*>(rel.data()), uInt(rel.size() - 4)));
+        std::memcpy(rel.data() + rel.size() - 4, &crc, 4);
+        write_all(bad, rel);
+        EXPECT_NE(load_error(bad).find("relevant vertex out of range"), std::string::npos) << load_error(bad);
+    }
+    // A version-1 file (no relevant-vertex records) still loads: the same forest and cut, nodes
+    // without a record, and it still expands back to the original.
+    {
+        const size_t nv = pm.original().vertex_count(), nt = pm.original().triangles.size(), nn = pm.node_count();
+        const size_t nodes_at = 24 + nv * 24 + nt * 12;
+        std::vector<char> v1(bytes.begin(), bytes.begin() + nodes_at);
+        for (size_t i = 0; i < nn; ++i)
+            v1.insert(v1.end(), bytes.begin() + nodes_at + i * 68, bytes.begin() + nodes_at + i * 68 + 60);
+        v1.insert(v1.end(), bytes.begin() + nodes_at + nn * 68, bytes.end());
+        v1[4] = 1;
+        const uint32_t crc = uint32_t(crc32(0L, reinterpret_cast<const Bytef*>(v1.data()), uInt(v1.size() - 4)));
+        std::memcpy(v1.data() + v1.size() - 4, &crc, 4);
+        write_all(bad, v1);
+        ProgressiveMesh old = ProgressiveMesh::load(bad);
+        ASSERT_EQ(old.node_count(), nn);
+        for (uint32_t i = 0; i < nn; ++i) {
+            ASSERT_EQ(old.node(i).relevant, (std::array<uint32_t, 2>{kNone, kNone}));
+            ASSERT_EQ(old.node(i).child, pm.node(i).child);
+            ASSERT_EQ(old.is_visible(i), pm.is_visible(i));
+        }
+        EXPECT_EQ(current_set(old), current_set(pm));
+        EXPECT_EQ(expand_all(old), 0u);
+        EXPECT_EQ(current_set(old), canonical_set(old.original().triangles));
+    }
     std::remove(path.c_str());
     std::remove(bad.c_str());
+}
+
+// Exact reverse order: each split revives its side triangles in the shape they died in, and every
+// other triangle it moves back into a shape it had, so every recorded collapse is undone in turn
+// (newest first) and the original comes back. Checked against the original triangles' normals
+// instead (the annealer's stricter rule), some of these splits are refused on both meshes: many
+// collapses turn a triangle a little each, and a triangle that dies turned past 90 degrees from
+// its original would revive "flipped" against it.
+TEST(ProgressiveMesh, EveryCollapseExpandsAgainInExactReverseOrder) {
+    for (const char* file : {"/cgal_cow.off", "/bunny.off"}) {
+        SCOPED_TRACE(file);
+        ProgressiveMesh pm(read_mesh(std::string(TERRAIN_TEST_DATA) + file), SurfaceKind::general);
+        const size_t nv = pm.original().vertex_count();
+        simplify_randomly(pm, nv / 50, 17);
+        const size_t nn = pm.node_count();
+        ASSERT_GT(nn, nv + nv / 2);
+        ProgressiveMesh strict = pm;
+        strict.set_sides_face_originals(true);
+        size_t refused = 0, strict_refused = 0;
+        for (uint32_t id = uint32_t(nn); id-- > nv;) {
+            ASSERT_TRUE(pm.is_visible(id)) << id;
+            if (!pm.expand(id)) ++refused;
+            if (strict.is_visible(id) && !strict.expand(id)) ++strict_refused;
+        }
+        EXPECT_EQ(refused, 0u);
+        EXPECT_EQ(current_set(pm), canonical_set(pm.original().triangles));
+        EXPECT_GT(strict_refused, 0u);
+    }
 }
 
 // Per original triangle: alive, and its current corners as the original vertices whose positions
