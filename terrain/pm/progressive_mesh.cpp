@@ -73,6 +73,7 @@ ProgressiveMesh::ProgressiveMesh(Mesh original, SurfaceKind kind) : orig_(std::m
     const uint32_t n = uint32_t(orig_.positions.size());
     reserve_nodes(n + 1);
     nodes_.resize(n);
+    relevant_.assign(n, {kNone, kNone});
     for (uint32_t v = 0; v < n; ++v) {
         nodes_[v].position_leaf = v;
         nodes_[v].leaf_box = point_box(orig_.positions[v]);
@@ -96,6 +97,7 @@ void ProgressiveMesh::reserve_nodes(size_t n) {
     vis_pos_.reserve(cap);
     stars_.reserve(cap);
     err_valid_.reserve(cap);
+    relevant_.reserve(cap);
     forced_.reserve(cap);
     ns_.reserve(cap + 1);
 }
@@ -608,10 +610,10 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
             s.c[i] = x;
             if (x == a) ++na, died[i] = npos_[a];
             else if (x == b) ++nb, died[i] = npos_[b];
-            else r = x, died[i] = nodes_[p].relevant[j] != kNone ? orig_.positions[nodes_[p].relevant[j]] : Vec3{};
+            else r = x, died[i] = relevant_[p][j] != kNone ? orig_.positions[relevant_[p][j]] : Vec3{};
         }
         if (na != 1 || nb != 1) return "relevant vertex inside the split";
-        if (nodes_[p].relevant[j] == kNone)  // no record (a version-1 file): the original triangle
+        if (relevant_[p][j] == kNone)  // no record (a version-1 file): the original triangle
             for (int i = 0; i < 3; ++i) died[i] = orig_.positions[orig_.triangles[sd][i]];
         side_normal[nside] = cross(died[1] - died[0], died[2] - died[0]);
         rel[nside++] = r;
@@ -684,6 +686,7 @@ void ProgressiveMesh::apply_collapse(uint32_t from, uint32_t to, uint32_t q) {
     if (created) {
         reserve_nodes(q + 2);
         nodes_.emplace_back();
+        relevant_.push_back({kNone, kNone});
         parent_.push_back(kNone);
         npos_.push_back(npos_[to]);
         grow_node_arrays(nodes_.size() + 1);
@@ -694,7 +697,7 @@ void ProgressiveMesh::apply_collapse(uint32_t from, uint32_t to, uint32_t q) {
     nq.side = e_tris_;
     if (created)  // a record is made once: a recollapse under the same id keeps it
         for (int j = 0; j < 2; ++j)
-            nq.relevant[j] = e_tris_[j] == kNone ? kNone : nodes_[e_third_[j]].position_leaf;
+            relevant_[q][j] = e_tris_[j] == kNone ? kNone : nodes_[e_third_[j]].position_leaf;
     nq.leaf_box = box_union(nodes_[from].leaf_box, nodes_[to].leaf_box);
     nq.error = 0;
     err_valid_[q] = 0;
@@ -1283,9 +1286,11 @@ void ProgressiveMesh::compact() {
     auto link = [&](uint32_t x) { return x == kNone ? kNone : renumber[x]; };
     std::vector<CollapseNode> nodes(kept);
     std::vector<uint8_t> vis(kept), err(kept), forced(kept);
+    std::vector<std::array<uint32_t, 2>> rel(kept);
     for (uint32_t k = 0; k < kept; ++k) {
         const uint32_t o = order[k];
         nodes[k] = nodes_[o];
+        rel[k] = relevant_[o];
         nodes[k].parent = link(nodes_[o].parent);
         nodes[k].child = {link(nodes_[o].child[0]), link(nodes_[o].child[1])};
         vis[k] = visible_[o];
@@ -1294,6 +1299,7 @@ void ProgressiveMesh::compact() {
     }
     // copied into the old vectors so that they keep the capacity reserve_nodes() gave them
     nodes_.assign(nodes.begin(), nodes.end());
+    relevant_.assign(rel.begin(), rel.end());
     visible_.assign(vis.begin(), vis.end());
     vis_pos_.assign(kept, kNone);
     stars_.assign(kept, StarRef{});
@@ -1328,7 +1334,7 @@ void ProgressiveMesh::save(const std::string& path) const {
         w.put(link(n.parent)), w.put(link(n.child[0])), w.put(link(n.child[1])), w.put(n.position_leaf);
         w.put(n.side[0]), w.put(n.side[1]), w.put(n.error);
         w.put(n.leaf_box.min_x), w.put(n.leaf_box.min_y), w.put(n.leaf_box.max_x), w.put(n.leaf_box.max_y);
-        w.put(n.relevant[0]), w.put(n.relevant[1]);
+        w.put(relevant_[id][0]), w.put(relevant_[id][1]);
     }
     for (uint32_t id : order) w.buf.push_back(visible_[id] ? 1 : 0);
     const uint32_t crc = uint32_t(crc32(0L, w.buf.data(), uInt(w.buf.size())));
@@ -1383,6 +1389,7 @@ ProgressiveMesh ProgressiveMesh::load(const std::string& path) {
         const std::string bad = validate_manifold(pm.orig_);
         if (!bad.empty()) throw std::runtime_error("original mesh is not an oriented manifold: " + bad);
         pm.nodes_.resize(nn);
+        pm.relevant_.assign(nn, {kNone, kNone});
         for (uint64_t id = 0; id < nn; ++id) {
             CollapseNode& n = pm.nodes_[id];
             n.parent = r.get<uint32_t>(), n.child[0] = r.get<uint32_t>(), n.child[1] = r.get<uint32_t>();
@@ -1390,10 +1397,11 @@ ProgressiveMesh ProgressiveMesh::load(const std::string& path) {
             n.error = r.get<float>();
             n.leaf_box.min_x = r.get<double>(), n.leaf_box.min_y = r.get<double>();
             n.leaf_box.max_x = r.get<double>(), n.leaf_box.max_y = r.get<double>();
-            if (version >= 2) n.relevant[0] = r.get<uint32_t>(), n.relevant[1] = r.get<uint32_t>();
+            auto& rel = pm.relevant_[id];
+            if (version >= 2) rel[0] = r.get<uint32_t>(), rel[1] = r.get<uint32_t>();
             const std::string at = "node " + std::to_string(id) + ": ";
             for (int j = 0; j < 2; ++j)
-                if (n.relevant[j] != kNone && (n.relevant[j] >= nv || n.side[j] == kNone))
+                if (rel[j] != kNone && (rel[j] >= nv || n.side[j] == kNone))
                     throw std::runtime_error(at + "relevant vertex out of range");
             if (n.parent != kNone && (n.parent >= nn || n.parent <= id)) throw std::runtime_error(at + "bad parent");
             if (n.position_leaf >= nv) throw std::runtime_error(at + "position leaf out of range");

@@ -57,11 +57,6 @@ struct CollapseNode {
     std::array<uint32_t, 2> child{kNone, kNone};  // child[0] moved onto child[1] (half-edge collapse)
     uint32_t position_leaf = kNone;              // original vertex whose position the node carries
     std::array<uint32_t, 2> side{kNone, kNone};  // original triangles that died at the collapse (kNone on a border)
-    // The paper's relevant vertices r1, r2 as recorded when the collapse was made: the position
-    // leaves of side[i]'s third corner then. With the children they give the shape each side
-    // triangle had when it died, which its expansion is checked against (kNone: unknown, from a
-    // version-1 file; the original triangle's normal is used).
-    std::array<uint32_t, 2> relevant{kNone, kNone};
     float error = 0;                             // ET(v): collapse error of the tree rooted here
     XYBox leaf_box{};                            // xy bounds of the tree's leaves (for region queries)
 };
@@ -75,6 +70,12 @@ public:
     SurfaceKind kind() const { return kind_; }
     size_t node_count() const { return nodes_.size(); }
     const CollapseNode& node(uint32_t id) const { return nodes_[id]; }
+    // The paper's relevant vertices r1, r2 of a collapse as recorded when it was made: the position
+    // leaves of side[i]'s third corner then. With the children they give the shape each side
+    // triangle had when it died, which its expansion is checked against (kNone: unknown, from a
+    // version-1 file; the original triangle's normal is used). Beside the nodes, not in them: a
+    // node of 64 bytes is one cache line, and the collapse reads and writes three of them.
+    std::array<uint32_t, 2> relevant(uint32_t id) const { return relevant_[id]; }
     // From the dense copy: one memory read instead of two dependent ones (node, then its leaf).
     Vec3 position(uint32_t node) const { return npos_[node]; }
     bool is_leaf(uint32_t node) const { return node < orig_.positions.size(); }
@@ -257,6 +258,7 @@ private:
     std::vector<uint32_t> pool_;
     std::vector<std::vector<uint32_t>> free_blocks_;
     std::vector<uint8_t> err_valid_, forced_;
+    std::vector<std::array<uint32_t, 2>> relevant_;  // per node (see relevant())
     std::vector<uint32_t> forced_list_;  // nodes with forced_ set (may hold stale entries)
     std::vector<uint8_t> tx_flag_;                    // per triangle, during expand_transaction
     std::vector<std::array<uint32_t, 3>> tx_start_;

@@ -545,7 +545,7 @@ TEST(ProgressiveMesh, SaveLoadRoundTripAndCorruptFiles) {
         ASSERT_EQ(a.parent, b.parent);
         ASSERT_EQ(a.child, b.child);
         ASSERT_EQ(a.side, b.side);
-        ASSERT_EQ(a.relevant, b.relevant);
+        ASSERT_EQ(pm.relevant(i), back.relevant(i));
         ASSERT_EQ(a.position_leaf, b.position_leaf);
         ASSERT_EQ(a.leaf_box.min_x, b.leaf_box.min_x);
         ASSERT_EQ(back.is_visible(i), pm.is_visible(i));
@@ -633,7 +633,7 @@ TEST(ProgressiveMesh, SaveLoadRoundTripAndCorruptFiles) {
         ProgressiveMesh old = ProgressiveMesh::load(bad);
         ASSERT_EQ(old.node_count(), nn);
         for (uint32_t i = 0; i < nn; ++i) {
-            ASSERT_EQ(old.node(i).relevant, (std::array<uint32_t, 2>{kNone, kNone}));
+            ASSERT_EQ(old.relevant(i), (std::array<uint32_t, 2>{kNone, kNone}));
             ASSERT_EQ(old.node(i).child, pm.node(i).child);
             ASSERT_EQ(old.is_visible(i), pm.is_visible(i));
         }
