@@ -420,7 +420,6 @@ bool ProgressiveMesh::normal_ok(uint32_t t, const std::array<uint32_t, 3>& after
     return n2 > 0 && leaf_of(after[0]) == o[0] && leaf_of(after[1]) == o[1] && leaf_of(after[2]) == o[2];
 }
 
-
 // Edge-manifold and duplicate test around `centre` over the scratch triangles that contain it:
 // each directed edge centre->x and x->centre at most once, and the two triangles on an edge
 // centre-x must not share their third corner (that would be the same face twice). links =
@@ -594,7 +593,7 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
     }
     // the side triangles revive, their third corner traced up to the cut (paper III.B, case (1))
     uint32_t rel[2] = {kNone, kNone};
-    Vec3 side_normal[2];  // the shape each side triangle died in (see CollapseNode::relevant)
+    Vec3 side_normal[2];  // the shape each side triangle died in (see relevant())
     int nside = 0;
     for (int j = 0; j < 2; ++j) {
         const uint32_t sd = nodes_[p].side[j];
@@ -1187,7 +1186,7 @@ size_t ProgressiveMesh::coarsen_transaction(const std::vector<uint32_t>& candida
 namespace {
 
 constexpr char kMagic[4] = {'T', 'L', 'P', 'M'};
-// Version 2 adds each node's recorded relevant vertices (CollapseNode::relevant); version 1 files
+// Version 2 adds each node's recorded relevant vertices (relevant()); version 1 files
 // still load, their nodes without a record.
 constexpr uint32_t kVersion = 2;
 constexpr size_t kHeader = 4 + 4 + 4 + 4 + 4 + 4;  // magic, version, kind, #vertices, #triangles, #nodes

@@ -123,7 +123,7 @@ public:
     std::string why_not_expand(uint32_t node) const;
     // Vertex split of a visible collapse point; false (and nothing changed) when illegal. General
     // meshes: a revived side triangle must face the way it did when the collapse was recorded (see
-    // CollapseNode::relevant), so a forest expands again in exact reverse order.
+    // relevant()), so a forest expands again in exact reverse order.
     bool expand(uint32_t node);
     // Stricter, for a search (the annealer turns it on): a revived side triangle must also face the
     // way its original triangle does. States with a triangle turned against its piece of the
@@ -222,7 +222,6 @@ private:
     const char* check_fan(uint32_t centre, int& links) const;
     bool triangle_ok(uint32_t t, const std::array<uint32_t, 3>& after, const std::array<uint32_t, 3>* before) const;
     bool normal_ok(uint32_t t, const std::array<uint32_t, 3>& after, Vec3 reference) const;
-    Vec3 recorded_side_normal(uint32_t p, int i) const;
     void apply_collapse(uint32_t from, uint32_t to, uint32_t q);
     void apply_expand(uint32_t p);
     bool expand_transaction(uint32_t node);

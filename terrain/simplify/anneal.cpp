@@ -224,10 +224,12 @@ public:
             }
         }
         std::pair<uint32_t, uint32_t> e;
-        // A forced split may cascade into thousands of expansions (far from a greedy start, on a
-        // random cut of a large terrain); collapsing those back one measured candidate set at a
-        // time is quadratic in the overshoot, and each trial leaves a node behind. Such a repair
-        // is dropped: the split area has to be small for its collapses to be worth measuring.
+        // A forced split may cascade into thousands of expansions far from a greedy start (a random
+        // cut of the cow: 2,400-2,900 faces; of the bunny: 24,000; of a large terrain: more).
+        // Collapsing those back one measured candidate set at a time is quadratic in the overshoot,
+        // and each trial leaves a node behind (the terrain crop reached 17 GB). Such a repair is
+        // dropped. (On the cow that collapse-back is what took SA from random collapses below QEM,
+        // at ten times the time and a GB of dead nodes: docs/benchmarks.md.)
         const bool small = pm_.face_count() <= limit;
         while (small && pm_.face_count() > f0) {
             const bool border = pm_.face_count() - f0 == 1;
