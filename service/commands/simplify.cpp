@@ -88,9 +88,11 @@ static int run_simplify(const std::vector<std::string>& argv) {
         if (!(ao.initial_acceptance > 0 && ao.initial_acceptance < 1)) throw UsageError("--acceptance must be in (0, 1)");
         ao.final_ratio = real("final-ratio", ao.final_ratio);
         if (!(ao.final_ratio > 0 && ao.final_ratio <= 1)) throw UsageError("--final-ratio must be in (0, 1]");
-        const long long level = args.get_int("backward-level", ao.backward_level);
-        if (level < 1 || level > 32) throw UsageError("--backward-level must be in 1..32");
-        ao.backward_level = int(level);
+        if (args.get("backward-level")) {  // else SaEnergy picks by surface kind
+            const long long level = args.get_int("backward-level", 0);
+            if (level < 1 || level > 32) throw UsageError("--backward-level must be in 1..32");
+            ao.backward_level = int(level);
+        }
         const long long repair_every = args.get_int("repair-every", (long long)ao.repair_every);
         if (repair_every < 0) throw UsageError("--repair-every must be >= 0");
         ao.repair_every = size_t(repair_every);
@@ -207,7 +209,8 @@ extern const Command simplify_command = {
     "  --power     sa surrogate: power mean order p of the sample distances (default 12)\n"
     "  --acceptance  sa: initial acceptance of a median uphill move, sets T0 (default 0.2)\n"
     "  --final-ratio sa: final temperature / T0, geometric cooling over the budget (default 0.001)\n"
-    "  --backward-level  sa: backward samples per current triangle, barycentric grid level (default 4)\n"
+    "  --backward-level  sa: backward samples per current triangle, barycentric grid level (default 8\n"
+    "              on terrain, 4 on general meshes)\n"
     "  --repair-every  sa, tuned: every M moves go back to the best state and try a repair move (split\n"
     "              the trees down to the worst sample, collapse back greedily; kept when better);\n"
     "              0 turns it off (default 1000)\n"

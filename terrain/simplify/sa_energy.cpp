@@ -63,10 +63,11 @@ void csr(size_t n, const std::vector<std::pair<uint32_t, uint32_t>>& pairs, std:
 
 SaEnergy::SaEnergy(const ProgressiveMesh& pm, const SaEnergyOptions& options) : pm_(pm), o_(options) {
     if (!(o_.power >= 1)) throw std::invalid_argument("sa energy: the power mean needs p >= 1");
-    if (o_.backward_level < 1 || o_.backward_level > 32)
-        throw std::invalid_argument("sa energy: backward_level must be in 1..32");
+    if (o_.backward_level < 0 || o_.backward_level > 32)
+        throw std::invalid_argument("sa energy: backward_level must be in 1..32 (0: by surface kind)");
     const Mesh& m = pm.original();
     terrain_ = pm.kind() == SurfaceKind::terrain;
+    if (o_.backward_level == 0) o_.backward_level = terrain_ ? 8 : 4;
     nv_ = uint32_t(m.positions.size());
     nt_ = uint32_t(m.triangles.size());
     double diag = m.bounds().diagonal();

@@ -40,7 +40,11 @@ namespace terrain {
 
 struct SaEnergyOptions {
     double power = 12;        // p of the power-mean surrogate
-    int backward_level = 4;   // barycentric grid level of the backward samples (>= 1)
+    // Barycentric grid level of the backward samples, 1..32; 0: by kind, 8 on terrain (a TIN's
+    // coarse triangles are long and thin over many posts: at level 4 the two-sided maximum of the
+    // annealed crop lay between the samples, 67.2 m against 56.8 m at level 8 after the same
+    // 60,000 moves), 4 on general meshes.
+    int backward_level = 0;
 };
 
 class SaEnergy {

@@ -110,6 +110,19 @@ void check_incremental(const Mesh& mesh, SurfaceKind kind, size_t faces, uint64_
 TEST(SaEnergy, IncrementalEqualsFromScratchOnCow) { check_incremental(cow(), SurfaceKind::general, 116, 11); }
 TEST(SaEnergy, IncrementalEqualsFromScratchOnTerrain) { check_incremental(blanca(), SurfaceKind::terrain, 140, 21); }
 
+// Backward samples per current triangle: the level-n barycentric grid without its corners; the
+// default level is 8 on terrain, 4 on general meshes, and an explicit level wins.
+TEST(SaEnergy, BackwardLevelDefaultsBySurfaceKind) {
+    const ProgressiveMesh terrain(blanca(), SurfaceKind::terrain), general(cow(), SurfaceKind::general);
+    EXPECT_EQ(SaEnergy(terrain).backward_samples_per_triangle(), 9u * 10u / 2u - 3u);
+    EXPECT_EQ(SaEnergy(general).backward_samples_per_triangle(), 5u * 6u / 2u - 3u);
+    SaEnergyOptions eo;
+    eo.backward_level = 4;
+    EXPECT_EQ(SaEnergy(terrain, eo).backward_samples_per_triangle(), 12u);
+    eo.backward_level = -1;
+    EXPECT_THROW(SaEnergy(general, eo), std::invalid_argument);
+}
+
 TEST(SaEnergy, RollbackRestoresExactly) {
     ProgressiveMesh pm(cow(), SurfaceKind::general);
     simplify_qem(pm, 200);
