@@ -386,15 +386,11 @@ Mesh ProgressiveMesh::current_mesh(std::vector<uint32_t>* visible_out) const {
 // corners before the operation) or, without `before`, against the original triangle t.
 bool ProgressiveMesh::triangle_ok(uint32_t t, const std::array<uint32_t, 3>& after,
                                   const std::array<uint32_t, 3>* before) const {
-    const Vec3 a = pos_of(after[0]), b = pos_of(after[1]), c = pos_of(after[2]);
-    auto original_shape = [&] {
-        const Triangle& o = orig_.triangles[t];
-        return leaf_of(after[0]) == o[0] && leaf_of(after[1]) == o[1] && leaf_of(after[2]) == o[2];
-    };
     if (kind_ == SurfaceKind::terrain) {
+        const Vec3 a = pos_of(after[0]), b = pos_of(after[1]), c = pos_of(after[2]);
         const double a2 = signed_area2_xy(a, b, c);
         if (a2 > kAreaEps * max_edge2_xy(a, b, c)) return true;
-        return a2 > 0 && original_shape();
+        return a2 > 0 && is_original_shape(t, after);
     }
     Vec3 nb;
     if (before) {
@@ -416,8 +412,12 @@ bool ProgressiveMesh::normal_ok(uint32_t t, const std::array<uint32_t, 3>& after
     const double n2 = dot(n, n);
     const double l2 = max_edge2(a, b, c);
     if (n2 > kAreaEps * kAreaEps * l2 * l2 && dot(n, reference) > 0) return true;
+    return n2 > 0 && is_original_shape(t, after);
+}
+
+bool ProgressiveMesh::is_original_shape(uint32_t t, const std::array<uint32_t, 3>& after) const {
     const Triangle& o = orig_.triangles[t];
-    return n2 > 0 && leaf_of(after[0]) == o[0] && leaf_of(after[1]) == o[1] && leaf_of(after[2]) == o[2];
+    return leaf_of(after[0]) == o[0] && leaf_of(after[1]) == o[1] && leaf_of(after[2]) == o[2];
 }
 
 // Edge-manifold and duplicate test around `centre` over the scratch triangles that contain it:
@@ -593,7 +593,11 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
     }
     // the side triangles revive, their third corner traced up to the cut (paper III.B, case (1))
     uint32_t rel[2] = {kNone, kNone};
-    Vec3 side_normal[2];  // the shape each side triangle died in (see relevant())
+    // General meshes: the normal each side triangle died with (see relevant()), when recorded and
+    // asked for; otherwise it is compared with its original triangle.
+    const bool use_record = geometry && kind_ == SurfaceKind::general && !sides_face_originals_;
+    Vec3 side_normal[2];
+    bool recorded[2] = {false, false};
     int nside = 0;
     for (int j = 0; j < 2; ++j) {
         const uint32_t sd = nodes_[p].side[j];
@@ -602,19 +606,22 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
         ScratchTri s{sd, {}, 2};
         int na = 0, nb = 0;
         uint32_t r = kNone;
-        Vec3 died[3];
         for (int i = 0; i < 3; ++i) {
             uint32_t x = orig_.triangles[sd][i];
             while (parent_[x] != p && !visible_[x]) x = parent_[x];
             s.c[i] = x;
-            if (x == a) ++na, died[i] = npos_[a];
-            else if (x == b) ++nb, died[i] = npos_[b];
-            else r = x, died[i] = relevant_[p][j] != kNone ? orig_.positions[relevant_[p][j]] : Vec3{};
+            if (x == a) ++na;
+            else if (x == b) ++nb;
+            else r = x;
         }
         if (na != 1 || nb != 1) return "relevant vertex inside the split";
-        if (relevant_[p][j] == kNone)  // no record (a version-1 file): the original triangle
-            for (int i = 0; i < 3; ++i) died[i] = orig_.positions[orig_.triangles[sd][i]];
-        side_normal[nside] = cross(died[1] - died[0], died[2] - died[0]);
+        if (use_record && relevant_[p][j] != kNone) {
+            Vec3 died[3];
+            for (int i = 0; i < 3; ++i)
+                died[i] = s.c[i] == a || s.c[i] == b ? npos_[s.c[i]] : orig_.positions[relevant_[p][j]];
+            side_normal[nside] = cross(died[1] - died[0], died[2] - died[0]);
+            recorded[nside] = true;
+        }
         rel[nside++] = r;
         scratch_.push_back(s);
     }
@@ -629,10 +636,9 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
         if (!geometry) break;
         // A revived side triangle must face the way it did when it died, as a changed triangle must
         // face the way it does now: in exact reverse order every split is then legal again.
-        const bool recorded = s.kind == 2 && kind_ == SurfaceKind::general && !sides_face_originals_;
-        const bool ok = s.kind != 2 ? triangle_ok(s.t, s.c, &cur_[s.t])
-                        : recorded  ? normal_ok(s.t, s.c, side_normal[side_seen])
-                                    : triangle_ok(s.t, s.c, nullptr);
+        const bool ok = s.kind != 2              ? triangle_ok(s.t, s.c, &cur_[s.t])
+                        : recorded[side_seen] ? normal_ok(s.t, s.c, side_normal[side_seen])
+                                              : triangle_ok(s.t, s.c, nullptr);
         side_seen += s.kind == 2;
         if (!ok) {
             why = "flips triangle";

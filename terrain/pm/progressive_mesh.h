@@ -222,6 +222,7 @@ private:
     const char* check_fan(uint32_t centre, int& links) const;
     bool triangle_ok(uint32_t t, const std::array<uint32_t, 3>& after, const std::array<uint32_t, 3>* before) const;
     bool normal_ok(uint32_t t, const std::array<uint32_t, 3>& after, Vec3 reference) const;
+    bool is_original_shape(uint32_t t, const std::array<uint32_t, 3>& after) const;  // its corners carry t's
     void apply_collapse(uint32_t from, uint32_t to, uint32_t q);
     void apply_expand(uint32_t p);
     bool expand_transaction(uint32_t node);

@@ -42,8 +42,8 @@ struct SaEnergyOptions {
     double power = 12;        // p of the power-mean surrogate
     // Barycentric grid level of the backward samples, 1..32; 0: by kind, 8 on terrain (a TIN's
     // coarse triangles are long and thin over many posts: at level 4 the two-sided maximum of the
-    // annealed crop lay between the samples, 67.2 m against 56.8 m at level 8 after the same
-    // 60,000 moves), 4 on general meshes.
+    // annealed crop lay between the samples; after 60,000 moves at 1 % the median over four seeds
+    // was 60.8 m against 57.1 m at level 8, docs/benchmarks.md), 4 on general meshes.
     int backward_level = 0;
 };
 
