@@ -424,9 +424,12 @@ bool ProgressiveMesh::is_original_shape(uint32_t t, const std::array<uint32_t, 3
 // each directed edge centre->x and x->centre at most once, and the two triangles on an edge
 // centre-x must not share their third corner (that would be the same face twice). links =
 // (#neighbours - #triangles): 0 for a closed fan, 1 for one open fan, more for a split fan.
-const char* ProgressiveMesh::check_fan(uint32_t centre, int& links) const {
+// `fan` receives this check's stamp and its neighbour count; neighbours already stamped by the
+// check `prev` (0: none) are counted in fan.shared (a split's two fans: their union is the old
+// one-ring).
+const char* ProgressiveMesh::check_fan(uint32_t centre, int& links, FanCount* fan, uint32_t prev) const {
     const uint32_t s = next_stamp();
-    int nverts = 0, ntris = 0;
+    int nverts = 0, ntris = 0, shared = 0;
     const char* why = nullptr;
     for (const ScratchTri& st : scratch_) {
         const int i = corner_index(st.c, centre);
@@ -434,8 +437,8 @@ const char* ProgressiveMesh::check_fan(uint32_t centre, int& links) const {
         ++ntris;
         const uint32_t x = st.c[(i + 1) % 3], y = st.c[(i + 2) % 3];
         NodeScratch &nx = ns_[x], &ny = ns_[y];
-        if (nx.mark_f != s) nx.mark_f = s, nx.out3 = nx.in3 = kNone, ++nverts;
-        if (ny.mark_f != s) ny.mark_f = s, ny.out3 = ny.in3 = kNone, ++nverts;
+        if (nx.mark_f != s) shared += prev && nx.mark_f == prev, nx.mark_f = s, nx.out3 = nx.in3 = kNone, ++nverts;
+        if (ny.mark_f != s) shared += prev && ny.mark_f == prev, ny.mark_f = s, ny.out3 = ny.in3 = kNone, ++nverts;
         if (nx.out3 != kNone || ny.in3 != kNone) why = "non-manifold edge";
         // the triangle across edge centre-x (x->centre) must not have y as third corner, nor the
         // one across centre-y (centre->y) x: that would be the same face twice
@@ -445,6 +448,7 @@ const char* ProgressiveMesh::check_fan(uint32_t centre, int& links) const {
         if (why) break;
     }
     links = nverts - ntris;
+    if (fan) *fan = {s, nverts, shared};
     return why;
 }
 
@@ -582,15 +586,21 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
             for (uint32_t x : c)
                 if (x != a && x != b && !is_leaf(x)) blockers->push_back(x);
     };
-    // the star of p: each corner p goes to the child whose subtree holds the original corner
+    // the star of p: each corner p goes to the child whose subtree holds the original corner. A
+    // half-edge collapse put p where one child is: a triangle whose corner goes to that child keeps
+    // its shape (kind 1) and needs no geometric test.
+    const auto same_place = [](Vec3 u, Vec3 v) { return u.x == v.x && u.y == v.y && u.z == v.z; };
+    const uint8_t kind_a = same_place(npos_[a], npos_[p]), kind_b = same_place(npos_[b], npos_[p]);
     for (uint32_t t : star(p)) {
         ScratchTri s{t, cur_[t], 0};
         const int i = corner_index(s.c, p);
         const uint32_t c = down_to_child(orig_.triangles[t][i], p);
         if (c != a && c != b) return "broken collapse tree";
         s.c[i] = c;
+        s.kind = c == a ? kind_a : kind_b;
         scratch_.push_back(s);
     }
+    const size_t nstar = scratch_.size();
     // the side triangles revive, their third corner traced up to the cut (paper III.B, case (1))
     uint32_t rel[2] = {kNone, kNone};
     // General meshes: the normal each side triangle died with (see relevant()), when recorded and
@@ -636,7 +646,8 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
         if (!geometry) break;
         // A revived side triangle must face the way it did when it died, as a changed triangle must
         // face the way it does now: in exact reverse order every split is then legal again.
-        const bool ok = s.kind != 2              ? triangle_ok(s.t, s.c, &cur_[s.t])
+        if (s.kind == 1) continue;
+        const bool ok = s.kind == 0              ? triangle_ok(s.t, s.c, &cur_[s.t])
                         : recorded[side_seen] ? normal_ok(s.t, s.c, side_normal[side_seen])
                                               : triangle_ok(s.t, s.c, nullptr);
         side_seen += s.kind == 2;
@@ -647,18 +658,27 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
         }
     }
     if (why) return why;
-    // links of p before: #neighbours - #triangles
-    const uint32_t sp = next_stamp();
-    int np = 0;
-    for (uint32_t t : star(p))
-        for (uint32_t c : cur_[t])
-            if (c != p && ns_[c].mark_a != sp) ns_[c].mark_a = sp, ++np;
-    const int links_p = np - int(star(p).size());
     int la = 0, lb = 0;
-    why = check_fan(a, la);
-    if (!why) why = check_fan(b, lb);
-    if (!why && (la < 0 || lb < 0 || la > 1 || lb > 1 || la + lb != links_p + (nside == 1 ? 1 : 0)))
-        why = "split would not be a manifold fan";
+    FanCount fa, fb;
+    if (stamp_ >= UINT32_MAX - 1) stamp_ = UINT32_MAX;  // both fans' stamps after one wrap-around
+    why = check_fan(a, la, &fa, 0);
+    if (!why) why = check_fan(b, lb, &fb, fa.stamp);
+    if (!why) {
+        // links of p before = #neighbours - #triangles. Its neighbours are the two fans' union
+        // without a and b (each in the other's fan) and without a relevant vertex that is no corner
+        // of p's star. Counting them from the fans saves a third pass over p's one-ring.
+        int np = fa.verts + fb.verts - fb.shared - 2;
+        for (int j = 0; j < nside; ++j) {
+            if (j == 1 && rel[1] == rel[0]) break;
+            bool in_star = false;
+            for (size_t k = 0; k < nstar && !in_star; ++k)
+                in_star = corner_index(scratch_[k].c, rel[j]) >= 0;
+            np -= !in_star;
+        }
+        const int links_p = np - int(nstar);
+        if (la < 0 || lb < 0 || la > 1 || lb > 1 || la + lb != links_p + (nside == 1 ? 1 : 0))
+            why = "split would not be a manifold fan";
+    }
     if (why && blockers)
         for (const ScratchTri& s : scratch_) add_blockers(s.c);
     return why;

@@ -219,7 +219,11 @@ private:
     // checks; fill scratch_ with the new corner sets; return nullptr when legal
     const char* check_collapse(uint32_t from, uint32_t to, uint32_t reuse, bool geometry, bool border_rule) const;
     const char* check_expand(uint32_t p, std::vector<uint32_t>* blockers, bool geometry) const;
-    const char* check_fan(uint32_t centre, int& links) const;
+    struct FanCount {
+        uint32_t stamp;
+        int verts, shared;
+    };
+    const char* check_fan(uint32_t centre, int& links, FanCount* fan = nullptr, uint32_t prev = 0) const;
     bool triangle_ok(uint32_t t, const std::array<uint32_t, 3>& after, const std::array<uint32_t, 3>* before) const;
     bool normal_ok(uint32_t t, const std::array<uint32_t, 3>& after, Vec3 reference) const;
     bool is_original_shape(uint32_t t, const std::array<uint32_t, 3>& after) const;  // its corners carry t's
