@@ -2,26 +2,36 @@
 #include "terrain/simplify/greedy.h"
 
 #include <algorithm>
+#include <stdexcept>
 #include <vector>
 
 namespace terrain {
 
 namespace {
 
-// 12 bytes: the heap is the hot loop. A float cost orders as well as the double it rounds.
+// One candidate per visible node: its cheapest legal-looking outgoing collapse (from -> to). 12
+// bytes: the heap is the hot loop. A float cost orders as well as the double it rounds.
 struct Entry {
     float cost;
     uint32_t from, to;
 };
 
-// std heap functions keep the LARGEST on top, so "greater" puts the cheapest first; ties: lower
-// kept id, then lower moved id.
-bool after(const Entry& a, const Entry& b) {
-    if (a.cost != b.cost) return a.cost > b.cost;
-    if (a.to != b.to) return a.to > b.to;
-    return a.from > b.from;
+// Cheapest first; ties: lower kept id, then lower moved id.
+bool before(const Entry& a, const Entry& b) {
+    if (a.cost != b.cost) return a.cost < b.cost;
+    if (a.to != b.to) return a.to < b.to;
+    return a.from < b.from;
 }
 
+// A refused target stays refused until the moving node's one-ring changes; a target skipped by
+// the end-game rule (kEndGame set) until the next full rescan.
+constexpr uint32_t kEndGame = 0x80000000u;
+
+// The heap holds one entry per node (its best outgoing collapse), indexed by node, so a collapse
+// updates the few nodes around it in place. The cheapest directed edge of the mesh is the cheapest
+// node's best: the pop order is that of a queue of every directed edge. Such a queue with lazy
+// invalidation pops about nine stale entries per collapse on the bunny, each a sift through a heap
+// several times larger than the L2 cache; this one sifts a few entries of a heap a third the size.
 class Driver {
 public:
     Driver(ProgressiveMesh& pm, CollapseCost& cost) : pm_(pm), cost_(cost) {}
@@ -36,6 +46,11 @@ public:
             goal = target + 1;
             why = "a mesh without border loses faces in pairs: stopped at the nearest count above the target";
         }
+        // every node a run can make: fewer collapses than visible nodes
+        const size_t capacity = pm_.node_count() + pm_.visible_nodes().size();
+        if (capacity >= kEndGame) throw std::length_error("greedy simplification: too many nodes");
+        pos_.assign(capacity, kNone);
+        blocked_.resize(capacity);
         fill_all();
         bool rescanned = false;
         // Set once a run got stuck one face above the goal: then the last border collapse is undone
@@ -57,32 +72,27 @@ public:
                 rescanned = true;
                 continue;
             }
-            if (heap_.size() > std::max(2 * pm_.face_count() + 4096, compact_at_)) {
-                drop_stale();
-                // Live entries alone may exceed the bound (refused collapses queued again, both
-                // directions of an edge): compacting then on every pop was quadratic (random
-                // collapses on a 178 k-face TIN: 196 s, all in make_heap). Wait for the heap to double.
-                compact_at_ = 2 * heap_.size();
-            }
-            std::pop_heap(heap_.begin(), heap_.end(), after);
-            const Entry e = heap_.back();
-            heap_.pop_back();
-            if (!pm_.is_visible(e.from) || !pm_.is_visible(e.to)) continue;
+            const Entry e = heap_[0];
             const size_t left = pm_.face_count() - goal;
             // Only the last two faces care which kind of collapse comes next.
             const bool border = left <= 2 ? pm_.is_boundary_edge(e.from, e.to) : false;
-            if (left == 1 && !border) continue;  // would overshoot by one
-            if (left == 2 && border && interior_finish) continue;
+            if ((left == 1 && !border) || (left == 2 && border && interior_finish)) {
+                refuse(e, kEndGame);
+                continue;
+            }
             const size_t faces_before = pm_.face_count();
             const uint32_t node = pm_.collapse(e.from, e.to);  // checks legality once; kNone = refused
             if (node == kNone) {
-                block(e);
-                push_other_direction(e);
+                refuse(e, 0);
                 continue;
             }
             ++r.collapses;
             if (left <= 2 ? border : pm_.face_count() + 1 == faces_before) border_nodes_.push_back(node);
             rescanned = false;
+            remove(e.from);
+            remove(e.to);
+            blocked_[e.from].clear();
+            blocked_[e.to].clear();
             cost_.collapsed(pm_, node, e.from, e.to);
             after_collapse(node, e.from, e.to);
         }
@@ -108,15 +118,6 @@ private:
         return false;
     }
 
-    // The cheaper direction of edge ab, or the pair of directions' entries ordered cheaper first.
-    std::pair<Entry, Entry> directions(uint32_t a, uint32_t b) {
-        Entry x{static_cast<float>(cost_.cost(pm_, a, b)), a, b};
-        Entry y{static_cast<float>(cost_.cost(pm_, b, a)), b, a};
-        if (after(x, y)) std::swap(x, y);
-        return {x, y};
-    }
-
-    // Only the cheaper direction of an edge is queued; the other one is queued when that fails.
     // Expands the most recent border collapse that can be expanded (one face back).
     bool undo_border_collapse() {
         for (size_t i = border_nodes_.size(); i-- > 0;) {
@@ -130,73 +131,132 @@ private:
         return false;
     }
 
-    void push_edge(uint32_t a, uint32_t b) {
-        heap_.push_back(directions(a, b).first);
-        std::push_heap(heap_.begin(), heap_.end(), after);
+    bool is_blocked(uint32_t v, uint32_t to) const {
+        for (uint32_t b : blocked_[v])
+            if ((b & ~kEndGame) == to) return true;
+        return false;
     }
 
-    void push_other_direction(const Entry& e) {
-        const auto [best, other] = directions(e.from, e.to);
-        if (best.from != e.from) return;  // e was already the second choice
-        heap_.push_back(other);
-        std::push_heap(heap_.begin(), heap_.end(), after);
+    Entry entry(uint32_t from, uint32_t to) { return {static_cast<float>(cost_.cost(pm_, from, to)), from, to}; }
+
+    // v's best over its one-ring `ring` (not blocked), into the heap; out of it when there is none.
+    void evaluate(uint32_t v, const std::vector<uint32_t>& ring) {
+        Entry best{0, kNone, kNone};
+        for (uint32_t n : ring) {
+            if (!blocked_[v].empty() && is_blocked(v, n)) continue;
+            const Entry c = entry(v, n);
+            if (best.from == kNone || before(c, best)) best = c;
+        }
+        if (best.from == kNone)
+            remove(v);
+        else
+            set(v, best);
+    }
+    void evaluate(uint32_t v) {
+        pm_.neighbours(v, ring2_);
+        evaluate(v, ring2_);
     }
 
-    // Lazy invalidation leaves an entry behind for every edge a collapse removes (nine in ten pops
-    // on the bunny were such entries): once the heap holds over two entries per face (a mesh has
-    // about 1.5 edges per face, each queued once), a linear pass drops them (an endpoint gone) and
-    // re-heapifies. Between two fill_all() calls nodes only disappear, so a dropped entry is one a
-    // pop would have skipped: the pop order is unchanged.
-    void drop_stale() {
-        heap_.erase(std::remove_if(heap_.begin(), heap_.end(),
-                                   [&](const Entry& e) { return !pm_.is_visible(e.from) || !pm_.is_visible(e.to); }),
-                    heap_.end());
-        std::make_heap(heap_.begin(), heap_.end(), after);
+    void refuse(const Entry& e, uint32_t flag) {
+        blocked_[e.from].push_back(e.to | flag);
+        evaluate(e.from);
     }
 
-    // Every directed edge of the current mesh, heapified once.
+    // Every visible node's best, heapified once; every block lifted.
     void fill_all() {
+        for (const Entry& e : heap_) pos_[e.from] = kNone;
         heap_.clear();
-        blocked_.clear();
+        for (auto& b : blocked_) b.clear();
         for (uint32_t v : pm_.visible_nodes()) {
             pm_.neighbours(v, ring_);
-            for (uint32_t n : ring_)
-                if (n > v) heap_.push_back(directions(v, n).first);
+            Entry best{0, kNone, kNone};
+            for (uint32_t n : ring_) {
+                const Entry c = entry(v, n);
+                if (best.from == kNone || before(c, best)) best = c;
+            }
+            if (best.from != kNone) heap_.push_back(best);
         }
-        std::make_heap(heap_.begin(), heap_.end(), after);
+        std::make_heap(heap_.begin(), heap_.end(), [](const Entry& a, const Entry& b) { return before(b, a); });
+        for (uint32_t i = 0; i < heap_.size(); ++i) pos_[heap_[i].from] = i;
     }
 
-    // An illegal collapse may become legal when the neighbourhood of its moving vertex changes;
-    // park it there.
-    void block(const Entry& e) {
-        if (blocked_.size() <= e.from) blocked_.resize(pm_.node_count());
-        blocked_[e.from].push_back(e);
-    }
-
+    // Around the new node: its own best, and each neighbour's, which changes only by the new edge
+    // to the node, unless its best pointed at a node that is gone or a refusal of it is lifted
+    // (its one-ring changed), which needs its whole one-ring again.
     void after_collapse(uint32_t node, uint32_t from, uint32_t to) {
-        if (blocked_.size() > from) blocked_[from].clear();
-        if (blocked_.size() > to) blocked_[to].clear();
         pm_.neighbours(node, ring_);
-        for (uint32_t n : ring_) push_edge(node, n);
+        evaluate(node, ring_);
         for (uint32_t n : ring_) {
-            if (n >= blocked_.size() || blocked_[n].empty()) continue;
-            std::vector<Entry> parked;
-            parked.swap(blocked_[n]);
-            for (const Entry& e : parked)
-                if (pm_.is_visible(e.to)) {
-                    heap_.push_back(e);  // its cost is unchanged: both endpoints are the same nodes
-                    std::push_heap(heap_.begin(), heap_.end(), after);
-                }
+            std::vector<uint32_t>& b = blocked_[n];
+            const size_t nb = b.size();
+            if (nb) b.erase(std::remove_if(b.begin(), b.end(), [](uint32_t x) { return !(x & kEndGame); }), b.end());
+            const uint32_t at = pos_[n];
+            if (b.size() != nb || at == kNone || heap_[at].to == from || heap_[at].to == to) {
+                evaluate(n);
+                continue;
+            }
+            const Entry c = entry(n, node);
+            if (before(c, heap_[at])) set(n, c);
         }
+    }
+
+    // ---- the indexed heap (pos_[node] = index of its entry, kNone when it has none)
+    void place(uint32_t i, const Entry& e) {
+        heap_[i] = e;
+        pos_[e.from] = i;
+    }
+    void sift_up(uint32_t i, Entry e) {
+        while (i > 0) {
+            const uint32_t parent = (i - 1) / 2;
+            if (!before(e, heap_[parent])) break;
+            place(i, heap_[parent]);
+            i = parent;
+        }
+        place(i, e);
+    }
+    void sift_down(uint32_t i, Entry e) {
+        const uint32_t n = uint32_t(heap_.size());
+        for (;;) {
+            uint32_t c = 2 * i + 1;
+            if (c >= n) break;
+            if (c + 1 < n && before(heap_[c + 1], heap_[c])) ++c;
+            if (!before(heap_[c], e)) break;
+            place(i, heap_[c]);
+            i = c;
+        }
+        place(i, e);
+    }
+    void set(uint32_t v, const Entry& e) {
+        const uint32_t at = pos_[v];
+        if (at == kNone) {
+            heap_.push_back(e);
+            sift_up(uint32_t(heap_.size() - 1), e);
+        } else if (before(e, heap_[at])) {
+            sift_up(at, e);
+        } else {
+            sift_down(at, e);
+        }
+    }
+    void remove(uint32_t v) {
+        const uint32_t at = pos_[v];
+        if (at == kNone) return;
+        pos_[v] = kNone;
+        const Entry last = heap_.back();
+        heap_.pop_back();
+        if (at == heap_.size()) return;
+        if (before(last, heap_[at]))
+            sift_up(at, last);
+        else
+            sift_down(at, last);
     }
 
     ProgressiveMesh& pm_;
     CollapseCost& cost_;
     std::vector<Entry> heap_;
-    std::vector<std::vector<Entry>> blocked_;
-    std::vector<uint32_t> ring_;
+    std::vector<uint32_t> pos_;
+    std::vector<std::vector<uint32_t>> blocked_;  // by node: targets refused (see kEndGame)
+    std::vector<uint32_t> ring_, ring2_;
     std::vector<uint32_t> border_nodes_;  // nodes made by border collapses, in order
-    size_t compact_at_ = 0;               // heap size that triggers the next drop_stale()
 };
 
 struct EdgeLength : CollapseCost {
