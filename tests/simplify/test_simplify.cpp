@@ -1,5 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <map>
+#include <vector>
+
 #include "terrain/error/hausdorff.h"
 #include "terrain/error/vertical_error.h"
 #include "terrain/mesh/mesh_io.h"
@@ -163,4 +167,117 @@ TEST(Simplify, QuadricOfAPlaneIsSquaredDistanceTimesWeight) {
     for (size_t v = 0; v < 4; ++v) EXPECT_NEAR(qs[v].evaluate(tri.positions[v]), 0, 1e-12);
     // Moving a corner off the border line costs the border penalty.
     EXPECT_GT(qs[0].evaluate({0.5, -0.5, 1}), 10.0);
+}
+
+namespace {
+
+// A hashed cost per directed edge: both directions of an edge differ and, as floats, some edges tie,
+// so the order is the cost's and the tie rule's alone.
+struct HashCost : CollapseCost {
+    double cost(const ProgressiveMesh&, uint32_t from, uint32_t to) override {
+        uint64_t x = ((uint64_t(from) << 32) | to) * 0x9e3779b97f4a7c15ULL;
+        x ^= x >> 29;
+        x *= 0xbf58476d1ce4e5b9ULL;
+        x ^= x >> 32;
+        return double(x >> 40) * 0x1.0p-24;  // 24 bits: ties happen
+    }
+    void collapsed(const ProgressiveMesh&, uint32_t, uint32_t, uint32_t) override {}
+};
+
+struct ReferenceRun {
+    size_t refusals = 0, end_game = 0;
+};
+
+// The driver's rule by brute force: every step scans every directed edge for the cheapest one not
+// refused (float cost, then lower kept id, then lower moved id). A refused edge stays refused until
+// the moving node's one-ring changes; with one face left an interior edge is skipped until the next
+// rescan; with nothing left every refusal is lifted once.
+ReferenceRun reference_greedy(ProgressiveMesh& pm, size_t goal, CollapseCost& cost) {
+    ReferenceRun run;
+    std::map<uint32_t, std::vector<std::pair<uint32_t, bool>>> refused;  // node -> (target, end game)
+    auto is_refused = [&](uint32_t v, uint32_t n) {
+        auto it = refused.find(v);
+        if (it == refused.end()) return false;
+        for (const auto& r : it->second)
+            if (r.first == n) return true;
+        return false;
+    };
+    std::vector<uint32_t> ring;
+    bool rescanned = false;
+    while (pm.face_count() > goal) {
+        bool found = false;
+        float best = 0;
+        uint32_t bf = kNone, bt = kNone;
+        for (uint32_t v : pm.visible_nodes()) {
+            pm.neighbours(v, ring);
+            for (uint32_t n : ring) {
+                if (is_refused(v, n)) continue;
+                const float c = float(cost.cost(pm, v, n));
+                if (!found || c < best || (c == best && (n < bt || (n == bt && v < bf)))) found = true, best = c, bf = v, bt = n;
+            }
+        }
+        if (!found) {
+            if (rescanned) break;
+            refused.clear();
+            rescanned = true;
+            continue;
+        }
+        const size_t left = pm.face_count() - goal;
+        if (left == 1 && !pm.is_boundary_edge(bf, bt)) {
+            refused[bf].push_back({bt, true});
+            ++run.end_game;
+            continue;
+        }
+        const uint32_t node = pm.collapse(bf, bt);
+        if (node == kNone) {
+            refused[bf].push_back({bt, false});
+            ++run.refusals;
+            continue;
+        }
+        rescanned = false;
+        refused.erase(bf);
+        refused.erase(bt);
+        pm.neighbours(node, ring);
+        for (uint32_t n : ring) {
+            auto it = refused.find(n);
+            if (it == refused.end()) continue;
+            auto& list = it->second;
+            list.erase(std::remove_if(list.begin(), list.end(), [](const auto& r) { return !r.second; }), list.end());
+        }
+    }
+    return run;
+}
+
+}  // namespace
+
+TEST(Simplify, GreedyTakesTheCheapestUnrefusedEdgeEveryTime) {
+    // The heap of per-node bests must make the same collapses, in the same order, as a scan of every
+    // directed edge before each one: the forests must be identical node by node.
+    const Mesh tin = terrain::testing::ascii_grid_tin(TERRAIN_SAMPLES "/blanca.asc", 30, 30);
+    struct Case {
+        const Mesh* mesh;
+        SurfaceKind kind;
+        size_t target;
+    };
+    const Mesh holed = cow_with_hole();
+    size_t refusals = 0, end_game = 0;
+    for (const Case& c : {Case{&tin, SurfaceKind::terrain, 101}, Case{&tin, SurfaceKind::terrain, 100},
+                          Case{&holed, SurfaceKind::general, 581}}) {
+        HashCost cost;
+        ProgressiveMesh heap_pm(*c.mesh, c.kind), scan_pm(*c.mesh, c.kind);
+        const SimplifyResult r = greedy_simplify(heap_pm, c.target, cost);
+        ASSERT_EQ(r.expansions, 0u) << "the reference has no undo of a border collapse";
+        const ReferenceRun ref = reference_greedy(scan_pm, c.target, cost);
+        refusals += ref.refusals;
+        end_game += ref.end_game;
+        EXPECT_EQ(heap_pm.face_count(), scan_pm.face_count());
+        ASSERT_EQ(heap_pm.node_count(), scan_pm.node_count());
+        for (uint32_t id = uint32_t(c.mesh->positions.size()); id < heap_pm.node_count(); ++id) {
+            ASSERT_EQ(heap_pm.node(id).child, scan_pm.node(id).child) << "collapse " << id - c.mesh->positions.size();
+            ASSERT_EQ(heap_pm.node(id).position_leaf, scan_pm.node(id).position_leaf);
+        }
+    }
+    // The cases reach both kinds of skipped edge.
+    EXPECT_GT(refusals, 100u);
+    EXPECT_GT(end_game, 0u);
 }
