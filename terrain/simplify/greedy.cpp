@@ -73,6 +73,10 @@ public:
                 continue;
             }
             const Entry e = heap_[0];
+            if (!pm_.is_visible(e.to)) {  // a best left behind by a collapse (see after_collapse)
+                evaluate(e.from);
+                continue;
+            }
             const size_t left = pm_.face_count() - goal;
             // Only the last two faces care which kind of collapse comes next.
             const bool border = left <= 2 ? pm_.is_boundary_edge(e.from, e.to) : false;
@@ -94,7 +98,7 @@ public:
             blocked_[e.from].clear();
             blocked_[e.to].clear();
             cost_.collapsed(pm_, node, e.from, e.to);
-            after_collapse(node, e.from, e.to);
+            after_collapse(node);
         }
         r.output_faces = pm_.face_count();
         r.exact = r.output_faces == target;
@@ -181,9 +185,9 @@ private:
     }
 
     // Around the new node: its own best, and each neighbour's, which changes only by the new edge
-    // to the node, unless its best pointed at a node that is gone or a refusal of it is lifted
-    // (its one-ring changed), which needs its whole one-ring again.
-    void after_collapse(uint32_t node, uint32_t from, uint32_t to) {
+    // to the node, unless a refusal of it is lifted (its one-ring changed), which needs its whole
+    // one-ring again.
+    void after_collapse(uint32_t node) {
         pm_.neighbours(node, ring_);
         evaluate(node, ring_);
         for (uint32_t n : ring_) {
@@ -191,10 +195,14 @@ private:
             const size_t nb = b.size();
             if (nb) b.erase(std::remove_if(b.begin(), b.end(), [](uint32_t x) { return !(x & kEndGame); }), b.end());
             const uint32_t at = pos_[n];
-            if (b.size() != nb || at == kNone || heap_[at].to == from || heap_[at].to == to) {
+            if (b.size() != nb || at == kNone) {
                 evaluate(n);
                 continue;
             }
+            // A best that pointed at `from` or `to` stays, a lower bound of the node's true best
+            // (its other candidates are unchanged), until it comes to the top, where the node is
+            // evaluated again. Over half of such nodes are collapsed away before that (bunny at
+            // 1,000 faces: 21.7 k of some 47 k come to the top), and their one-ring is not walked.
             const Entry c = entry(n, node);
             if (before(c, heap_[at])) set(n, c);
         }
