@@ -166,31 +166,50 @@ private:
         evaluate(e.from);
     }
 
-    // Every visible node's best, heapified once; every block lifted.
+    // Every visible node's best, heapified once; every block lifted. Each edge is costed once, both
+    // directions together.
     void fill_all() {
         for (const Entry& e : heap_) pos_[e.from] = kNone;
         heap_.clear();
         for (auto& b : blocked_) b.clear();
-        for (uint32_t v : pm_.visible_nodes()) {
+        const std::vector<uint32_t>& visible = pm_.visible_nodes();
+        fill_best_.resize(pos_.size());
+        for (uint32_t v : visible) fill_best_[v] = {0, kNone, kNone};
+        for (uint32_t v : visible) {
             pm_.neighbours(v, ring_);
-            Entry best{0, kNone, kNone};
             for (uint32_t n : ring_) {
-                const Entry c = entry(v, n);
-                if (best.from == kNone || before(c, best)) best = c;
+                if (n < v) continue;
+                double vn, nv;
+                cost_.costs(pm_, v, n, vn, nv);
+                offer(fill_best_[v], {static_cast<float>(vn), v, n});
+                offer(fill_best_[n], {static_cast<float>(nv), n, v});
             }
-            if (best.from != kNone) heap_.push_back(best);
         }
+        for (uint32_t v : visible)
+            if (fill_best_[v].from != kNone) heap_.push_back(fill_best_[v]);
         std::make_heap(heap_.begin(), heap_.end(), [](const Entry& a, const Entry& b) { return before(b, a); });
         for (uint32_t i = 0; i < heap_.size(); ++i) pos_[heap_[i].from] = i;
     }
+    static void offer(Entry& best, const Entry& c) {
+        if (best.from == kNone || before(c, best)) best = c;
+    }
 
     // Around the new node: its own best, and each neighbour's, which changes only by the new edge
-    // to the node, unless a refusal of it is lifted (its one-ring changed), which needs its whole
-    // one-ring again.
+    // to the node (both directions costed together), unless a refusal of it is lifted (its one-ring
+    // changed), which needs its whole one-ring again.
     void after_collapse(uint32_t node) {
         pm_.neighbours(node, ring_);
-        evaluate(node, ring_);
-        for (uint32_t n : ring_) {
+        inward_.resize(ring_.size());
+        Entry best{0, kNone, kNone};
+        for (size_t i = 0; i < ring_.size(); ++i) {
+            double out, in;
+            cost_.costs(pm_, node, ring_[i], out, in);
+            offer(best, {static_cast<float>(out), node, ring_[i]});
+            inward_[i] = static_cast<float>(in);
+        }
+        if (best.from != kNone) set(node, best);
+        for (size_t i = 0; i < ring_.size(); ++i) {
+            const uint32_t n = ring_[i];
             std::vector<uint32_t>& b = blocked_[n];
             const size_t nb = b.size();
             if (nb) b.erase(std::remove_if(b.begin(), b.end(), [](uint32_t x) { return !(x & kEndGame); }), b.end());
@@ -203,7 +222,7 @@ private:
             // (its other candidates are unchanged), until it comes to the top, where the node is
             // evaluated again. Over half of such nodes are collapsed away before that (bunny at
             // 1,000 faces: 21.7 k of some 47 k come to the top), and their one-ring is not walked.
-            const Entry c = entry(n, node);
+            const Entry c{inward_[i], n, node};
             if (before(c, heap_[at])) set(n, c);
         }
     }
@@ -264,6 +283,8 @@ private:
     std::vector<uint32_t> pos_;
     std::vector<std::vector<uint32_t>> blocked_;  // by node: targets refused (see kEndGame)
     std::vector<uint32_t> ring_, ring2_;
+    std::vector<float> inward_;     // after_collapse: cost of each ring node's collapse onto the new node
+    std::vector<Entry> fill_best_;  // fill_all: best by node
     std::vector<uint32_t> border_nodes_;  // nodes made by border collapses, in order
 };
 

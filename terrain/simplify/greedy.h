@@ -35,6 +35,11 @@ struct SimplifyResult {
 struct CollapseCost {
     virtual ~CollapseCost() = default;
     virtual double cost(const ProgressiveMesh& pm, uint32_t from, uint32_t to) = 0;
+    // Both directions of edge ab, bit for bit what cost() gives; a model may share their work.
+    virtual void costs(const ProgressiveMesh& pm, uint32_t a, uint32_t b, double& ab, double& ba) {
+        ab = cost(pm, a, b);
+        ba = cost(pm, b, a);
+    }
     virtual void collapsed(const ProgressiveMesh& pm, uint32_t node, uint32_t from, uint32_t to) = 0;
 };
 

@@ -103,7 +103,17 @@ struct QuadricCost : CollapseCost {
     double cost(const ProgressiveMesh& pm, uint32_t from, uint32_t to) override {
         Quadric sum = q[from];
         if (options.include_kept_quadric) sum += q[to];
-        const double e = std::max(0.0, sum.evaluate(pm.position(to)));
+        return finish(sum, sum.evaluate(pm.position(to)));
+    }
+    void costs(const ProgressiveMesh& pm, uint32_t a, uint32_t b, double& ab, double& ba) override {
+        if (!options.include_kept_quadric) return CollapseCost::costs(pm, a, b, ab, ba);
+        Quadric sum = q[a];
+        sum += q[b];  // the same sum both ways: IEEE addition commutes
+        ab = finish(sum, sum.evaluate(pm.position(b)));
+        ba = finish(sum, sum.evaluate(pm.position(a)));
+    }
+    double finish(const Quadric& sum, double e) const {
+        e = std::max(0.0, e);
         return options.normalise && sum.weight > 0 ? e / sum.weight : e;
     }
     void collapsed(const ProgressiveMesh&, uint32_t node, uint32_t from, uint32_t to) override {
