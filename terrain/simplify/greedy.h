@@ -1,7 +1,8 @@
 // Greedy half-edge-collapse simplification on a progressive mesh: the cheapest directed edge
 // (from -> to, `from` moves onto `to`, so the kept vertex is an endpoint: no new positions) is
-// collapsed first, found through a heap of every node's cheapest outgoing edge. Every collapse goes through ProgressiveMesh::collapse
-// after why_not_collapse() == "", so the collapse forest records it and the result can be refined.
+// collapsed first, found through a heap of every node's cheapest outgoing edge. Every collapse
+// goes through ProgressiveMesh::collapse after why_not_collapse() == "", so the collapse forest
+// records it and the result can be refined.
 //
 // Face count: an interior collapse removes 2 faces, a border collapse 1. When exactly one face is
 // left to remove, only border collapses are taken. If none is legal then, the last border collapse
