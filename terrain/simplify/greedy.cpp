@@ -143,24 +143,20 @@ private:
 
     Entry entry(uint32_t from, uint32_t to) { return {static_cast<float>(cost_.cost(pm_, from, to)), from, to}; }
 
-    // v's best over its one-ring `ring` (not blocked), into the heap; out of it when there is none.
-    void evaluate(uint32_t v, const std::vector<uint32_t>& ring) {
+    // v's best over its whole one-ring (not blocked), into the heap; out of it when there is none.
+    // Its own ring buffer: after_collapse calls it while walking ring_.
+    void evaluate(uint32_t v) {
+        pm_.neighbours(v, ring2_);
         Entry best{0, kNone, kNone};
-        for (uint32_t n : ring) {
-            if (!blocked_[v].empty() && is_blocked(v, n)) continue;
-            const Entry c = entry(v, n);
-            if (best.from == kNone || before(c, best)) best = c;
-        }
+        for (uint32_t n : ring2_)
+            if (blocked_[v].empty() || !is_blocked(v, n)) offer(best, entry(v, n));
         if (best.from == kNone)
             remove(v);
         else
             set(v, best);
     }
-    void evaluate(uint32_t v) {
-        pm_.neighbours(v, ring2_);
-        evaluate(v, ring2_);
-    }
 
+    // e, the best of e.from, is refused (flag kEndGame: skipped by the end-game rule): the next best.
     void refuse(const Entry& e, uint32_t flag) {
         blocked_[e.from].push_back(e.to | flag);
         evaluate(e.from);
@@ -218,7 +214,7 @@ private:
                 evaluate(n);
                 continue;
             }
-            // A best that pointed at `from` or `to` stays, a lower bound of the node's true best
+            // A best that pointed at one of the two collapsed nodes stays, a lower bound of n's true best
             // (its other candidates are unchanged), until it comes to the top, where the node is
             // evaluated again. Over half of such nodes are collapsed away before that (bunny at
             // 1,000 faces: 21.7 k of some 47 k come to the top), and their one-ring is not walked.
