@@ -24,7 +24,7 @@ static bool ends_with_ply(std::string path) {
 }
 
 static int run_simplify(const std::vector<std::string>& argv) {
-    Args args(argv, {"faces", "method", "out", "kind", "samples", "init", "seed", "moves", "time-limit", "proposal", "power", "acceptance", "final-ratio", "backward-level", "repair-every"}, {});
+    Args args(argv, {"faces", "method", "out", "kind", "samples", "init", "seed", "moves", "time-limit", "proposal", "power", "acceptance", "final-ratio", "backward-level", "forward-weight", "repair-every"}, {});
     const std::string path = args.positional(0, "MESH file");
     if (args.positional().size() > 1) throw UsageError("simplify takes one mesh");
     const long long faces = args.get_int("faces", -1);
@@ -88,6 +88,8 @@ static int run_simplify(const std::vector<std::string>& argv) {
         if (!(ao.initial_acceptance > 0 && ao.initial_acceptance < 1)) throw UsageError("--acceptance must be in (0, 1)");
         ao.final_ratio = real("final-ratio", ao.final_ratio);
         if (!(ao.final_ratio > 0 && ao.final_ratio <= 1)) throw UsageError("--final-ratio must be in (0, 1]");
+        ao.forward_weight = real("forward-weight", ao.forward_weight);
+        if (!(ao.forward_weight > 0)) throw UsageError("--forward-weight must be > 0");
         if (args.get("backward-level")) {  // else SaEnergy picks by surface kind
             const long long level = args.get_int("backward-level", 0);
             if (level < 1 || level > 32) throw UsageError("--backward-level must be in 1..32");
@@ -190,7 +192,7 @@ extern const Command simplify_command = {
     "                            [--samples S] [--init qem|shortest|random] [--seed S]\n"
     "                            [--moves M | --time-limit SEC] [--proposal tuned|uniform] [--power P]\n"
     "                            [--acceptance A] [--final-ratio R] [--backward-level N]\n"
-    "                            [--repair-every M]\n\n"
+    "                            [--forward-weight W] [--repair-every M]\n\n"
     "Reads MESH (.off, .ply or .obj), simplifies it by half-edge collapses (kept vertices are input\n"
     "vertices) to exactly N faces where reachable (a mesh without border loses faces in pairs: an odd\n"
     "difference stops one face above, with a note), writes binary PLY (input PLY comments such as\n"
@@ -211,6 +213,8 @@ extern const Command simplify_command = {
     "  --final-ratio sa: final temperature / T0, geometric cooling over the budget (default 0.001)\n"
     "  --backward-level  sa: backward samples per current triangle, barycentric grid level (default 8\n"
     "              on terrain, 4 on general meshes)\n"
+    "  --forward-weight  sa: forward distances (original -> simplified; on terrain the vertical error\n"
+    "              at the posts) count W times the backward ones in the surrogate (default 1)\n"
     "  --repair-every  sa, tuned: every M moves go back to the best state and try a repair move (split\n"
     "              the trees down to the worst sample, collapse back greedily; kept when better);\n"
     "              0 turns it off (default 1000)\n"

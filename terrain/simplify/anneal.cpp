@@ -671,6 +671,7 @@ AnnealResult anneal(ProgressiveMesh& pm, const AnnealOptions& o) {
     SaEnergyOptions eo;
     eo.power = o.power;
     eo.backward_level = o.backward_level;
+    eo.forward_weight = o.forward_weight;
     SaEnergy energy(pm, eo);
     return anneal(pm, energy, o);
 }

@@ -63,6 +63,8 @@ void csr(size_t n, const std::vector<std::pair<uint32_t, uint32_t>>& pairs, std:
 
 SaEnergy::SaEnergy(const ProgressiveMesh& pm, const SaEnergyOptions& options) : pm_(pm), o_(options) {
     if (!(o_.power >= 1)) throw std::invalid_argument("sa energy: the power mean needs p >= 1");
+    if (!(o_.forward_weight > 0) || !std::isfinite(o_.forward_weight))
+        throw std::invalid_argument("sa energy: forward_weight must be a positive number");
     if (o_.backward_level < 0 || o_.backward_level > 32)
         throw std::invalid_argument("sa energy: backward_level must be in 1..32 (0: by surface kind)");
     const Mesh& m = pm.original();
@@ -75,6 +77,8 @@ SaEnergy::SaEnergy(const ProgressiveMesh& pm, const SaEnergyOptions& options) : 
     scale2_ = diag * diag;
     half_p_ = o_.power / 2;
     int_half_p_ = (half_p_ == std::floor(half_p_) && half_p_ >= 1 && half_p_ <= 32) ? int(half_p_) : -1;
+    fw2_ = o_.forward_weight * o_.forward_weight;
+    fwp_ = std::pow(o_.forward_weight, o_.power);
 
     std::vector<std::pair<uint32_t, uint32_t>> pairs;
     pairs.reserve(6 * m.triangles.size());
@@ -475,7 +479,7 @@ void SaEnergy::update_nodes(const std::vector<uint32_t>& full, const std::vector
                 mx = std::max(mx, d2);
                 sm += to_term(d2);
             }
-            set_slot(pm_.node(w).position_leaf, mx, sm);
+            set_slot(pm_.node(w).position_leaf, fw2_ * mx, fwp_ * sm);
         }
     }
 }
@@ -593,7 +597,7 @@ void SaEnergy::bucket_slot(uint32_t t) {
         mx = std::max(mx, d2);
         sm += to_term(d2);
     }
-    set_slot(t, mx, sm);
+    set_slot(t, fw2_ * mx, fwp_ * sm);
 }
 
 // The changed triangles before the operation covered the same polygon as the changed (alive)

@@ -45,6 +45,11 @@ struct SaEnergyOptions {
     // annealed crop lay between the samples; after 60,000 moves at 1 % the median over four seeds
     // was 60.8 m against 57.1 m at level 8, docs/benchmarks.md), 4 on general meshes.
     int backward_level = 0;
+    // Forward distances (original -> current; the vertical error at the posts on terrain) count
+    // this many times the backward ones in every slot, so the max, the surrogate and the worst
+    // sample all see weighted values (leaf_distance() stays a plain distance). 1: the two-sided
+    // distance itself.
+    double forward_weight = 1;
 };
 
 class SaEnergy {
@@ -134,6 +139,7 @@ private:
     uint32_t nv_ = 0, nt_ = 0;
     uint32_t fwd_slots_ = 0;  // forward slots: nv (general) or nt (terrain); backward slots follow
     double scale2_ = 1, half_p_ = 6;
+    double fw2_ = 1, fwp_ = 1;  // forward_weight squared and to the power p
     int int_half_p_ = 6;  // half_p_ when it is a small integer, else -1
     // original graph
     std::vector<uint32_t> vv_start_, vv_, vt_start_, vt_;

@@ -79,6 +79,8 @@ TEST(CliAnneal, BadOptionsAreUsageErrors) {
     EXPECT_EQ(run(base + " --power 0.5").code, 2);
     EXPECT_EQ(run(base + " --acceptance 1").code, 2);
     EXPECT_EQ(run(base + " --backward-level 0").code, 2);
+    EXPECT_EQ(run(base + " --forward-weight 0").code, 2);
+    EXPECT_EQ(run(base + " --forward-weight -1").code, 2);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 // bound and, at the original mesh, every value is 0).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "terrain/mesh/distance.h"
@@ -94,10 +95,11 @@ void random_moves(ProgressiveMesh& pm, SaEnergy& en, size_t n, uint64_t seed, si
     EXPECT_EQ(done, n);
 }
 
-void check_incremental(const Mesh& mesh, SurfaceKind kind, size_t faces, uint64_t seed) {
+void check_incremental(const Mesh& mesh, SurfaceKind kind, size_t faces, uint64_t seed, double forward_weight = 1) {
     ProgressiveMesh pm(mesh, kind);
     simplify_qem(pm, faces);
     SaEnergyOptions eo;
+    eo.forward_weight = forward_weight;
     SaEnergy en(pm, eo);
     size_t rolled = 0;
     for (int round = 0; round < 3; ++round) {
@@ -109,6 +111,40 @@ void check_incremental(const Mesh& mesh, SurfaceKind kind, size_t faces, uint64_
 
 TEST(SaEnergy, IncrementalEqualsFromScratchOnCow) { check_incremental(cow(), SurfaceKind::general, 116, 11); }
 TEST(SaEnergy, IncrementalEqualsFromScratchOnTerrain) { check_incremental(blanca(), SurfaceKind::terrain, 140, 21); }
+TEST(SaEnergy, IncrementalEqualsFromScratchWithAForwardWeight) {
+    check_incremental(cow(), SurfaceKind::general, 116, 12, 1.7);
+    check_incremental(blanca(), SurfaceKind::terrain, 140, 22, 0.6);
+}
+
+// A forward weight w scales the forward slots only: the same mesh state reads w times the forward
+// max, the same backward max and leaf distances, and the power sum gains w^p on its forward part.
+TEST(SaEnergy, ForwardWeightScalesTheForwardSideOnly) {
+    for (const SurfaceKind kind : {SurfaceKind::general, SurfaceKind::terrain}) {
+        const Mesh& mesh = kind == SurfaceKind::terrain ? blanca() : cow();
+        ProgressiveMesh pm(mesh, kind);
+        simplify_qem(pm, kind == SurfaceKind::terrain ? 140 : 116);
+        SaEnergyOptions plain, weighted, back_only;
+        plain.power = weighted.power = back_only.power = 4;
+        weighted.forward_weight = 1.5;
+        back_only.forward_weight = 1e-30;  // forward terms vanish next to the backward ones
+        const SaEnergy e1(pm, plain), ew(pm, weighted), eb(pm, back_only);
+        ASSERT_GT(e1.forward_max(), 0.0);
+        ASSERT_GT(e1.backward_max(), 0.0);
+        EXPECT_NEAR(ew.forward_max(), 1.5 * e1.forward_max(), 1e-12 * e1.forward_max());
+        EXPECT_EQ(ew.backward_max(), e1.backward_max());
+        EXPECT_NEAR(ew.max_error(), std::max(1.5 * e1.forward_max(), e1.backward_max()), 1e-12 * ew.max_error());
+        for (uint32_t l = 0; l < mesh.positions.size(); l += 5) ASSERT_EQ(ew.leaf_distance(l), e1.leaf_distance(l));
+        // energy^p = diag^p * sum / n: forward part F, backward part B; e1: F + B, ew: 1.5^4 F + B,
+        // eb: B (to double precision)
+        const double b = std::pow(eb.energy(), 4), f = std::pow(e1.energy(), 4) - b;
+        ASSERT_GT(f, 0.0);
+        EXPECT_NEAR(std::pow(ew.energy(), 4), std::pow(1.5, 4) * f + b, 1e-9 * std::pow(ew.energy(), 4));
+    }
+    SaEnergyOptions bad;
+    bad.forward_weight = 0;
+    const ProgressiveMesh pm(cow(), SurfaceKind::general);
+    EXPECT_THROW(SaEnergy(pm, bad), std::invalid_argument);
+}
 
 // Backward samples per current triangle: the level-n barycentric grid without its corners; the
 // default level is 8 on terrain, 4 on general meshes, and an explicit level wins.
