@@ -51,9 +51,10 @@ struct Measured {
     size_t flipped = 0, outside = 0;
 };
 
-Measured measure(const Input& in, const Mesh& out, double seconds) {
+// `known`: the same pair already measured with the default sampling (the annealer's guard).
+Measured measure(const Input& in, const Mesh& out, double seconds, const HausdorffResult* known = nullptr) {
     Measured m;
-    m.pct = hausdorff(in.mesh, out).hausdorff_pct;
+    m.pct = known ? known->hausdorff_pct : hausdorff(in.mesh, out).hausdorff_pct;
     m.seconds = seconds;
     if (in.kind == SurfaceKind::terrain) {
         const VerticalError v = vertical_error(in.mesh, out);
@@ -78,7 +79,7 @@ SaRun run_sa(const Input& in, size_t target, const std::string& init, AnnealOpti
     s.init_seconds = since(t0);
     const AnnealResult r = anneal(pm, o);
     s.init_pct = 100 * r.initial_hausdorff / r.diagonal;
-    s.m = measure(in, pm.current_mesh(), 0);
+    s.m = measure(in, pm.current_mesh(), 0, o.guard_true_hausdorff ? &r.final_measure : nullptr);
     s.mps = r.moves_per_second;
     s.acc = r.acceptance_rate;
     s.seconds = r.seconds + r.setup_seconds;

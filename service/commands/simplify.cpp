@@ -108,6 +108,9 @@ static int run_simplify(const std::vector<std::string>& argv) {
         };
     }
 
+    SamplingOptions sampling;
+    sampling.samples_target = static_cast<size_t>(samples);
+    ao.guard_sampling = sampling;  // so that its last measurement is the one reported
     const auto t0 = std::chrono::steady_clock::now();
     ProgressiveMesh pm(input, kind);
     SimplifyResult r;
@@ -128,9 +131,9 @@ static int run_simplify(const std::vector<std::string>& argv) {
                        std::to_string(output.face_count()) + " faces");
     write_ply(*out_path, output, comments);
 
-    SamplingOptions sampling;
-    sampling.samples_target = static_cast<size_t>(samples);
-    const HausdorffResult h = hausdorff(input, output, sampling);
+    // The annealer's guard has just measured this mesh against the input with the same sampling
+    // (the output only drops nothing and keeps the vertex order: current_mesh() is compact).
+    const HausdorffResult h = sa && ao.guard_true_hausdorff ? ar.final_measure : hausdorff(input, output, sampling);
     nlohmann::json out = {
         {"method", method_name},
         {"kind", kind_name},

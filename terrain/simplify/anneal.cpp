@@ -514,8 +514,10 @@ AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& 
     const auto t_setup = Clock::now();
     // The guard restores this copy (the move log cannot always be undone to the end: see reject).
     std::unique_ptr<ProgressiveMesh> start;
+    HausdorffResult initial_measure;
     if (o.guard_true_hausdorff) {
-        r.initial_hausdorff = hausdorff(pm.original(), pm.current_mesh()).hausdorff;
+        initial_measure = hausdorff(pm.original(), pm.current_mesh(), o.guard_sampling);
+        r.initial_hausdorff = initial_measure.hausdorff;
         if (o.keep_best) start = std::make_unique<ProgressiveMesh>(pm);
     }
 
@@ -649,7 +651,8 @@ AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& 
     r.seconds = seconds_since(t_start);
     if (o.keep_best) roll_back_to(best_len);
     if (o.guard_true_hausdorff) {
-        r.final_hausdorff = hausdorff(pm.original(), pm.current_mesh()).hausdorff;
+        r.final_measure = hausdorff(pm.original(), pm.current_mesh(), o.guard_sampling);
+        r.final_hausdorff = r.final_measure.hausdorff;
         if (r.final_hausdorff > r.initial_hausdorff && o.keep_best) {
             pm = *start;
             energy.recompute_all();
@@ -657,6 +660,7 @@ AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& 
             log.clear();
             r.reverted = true;
             r.final_hausdorff = r.initial_hausdorff;
+            r.final_measure = initial_measure;
         }
     }
     r.final_energy = an.energy();

@@ -28,6 +28,7 @@
 #include <functional>
 #include <vector>
 
+#include "terrain/error/hausdorff.h"
 #include "terrain/pm/progressive_mesh.h"
 #include "terrain/simplify/greedy.h"
 #include "terrain/simplify/qem.h"
@@ -78,6 +79,7 @@ struct AnnealOptions {
     size_t repair_every = 1000;
     bool keep_best = true;       // restore the best state met
     bool guard_true_hausdorff = true;  // measure true Hausdorff before/after; undo all when worse
+    SamplingOptions guard_sampling;    // the guard's measurer budget (default: 10 x the larger face count)
     std::function<void(const AnnealProgress&)> progress;  // called about once per second
     // vertex_quadrics(pm.original()) for the collapse proposals, when the caller has them: one that
     // anneals the same mesh several times (a tile pyramid, level after level) computes them once
@@ -95,6 +97,9 @@ struct AnnealResult {
     double initial_energy = 0, final_energy = 0;                    // surrogate, distance units
     double initial_field_hausdorff = 0, final_field_hausdorff = 0;  // the energy's two-sided sample max
     double initial_hausdorff = 0, final_hausdorff = 0;  // true, by the measurer (guard on; else 0)
+    // The guard's whole measurement of the mesh returned (the annealed one, or the start when
+    // reverted; guard off: empty). A caller reporting the result with the same sampling reuses it.
+    HausdorffResult final_measure;
     double diagonal = 0;
     bool reverted = false;     // the guard undid every move
     size_t rolled_back = 0;    // accepted moves undone to return to the best state

@@ -208,6 +208,29 @@ TEST(Anneal, NeverWorseThanQemStartOnCow) {
     }
 }
 
+// The guard's last measurement is of the mesh returned, with the caller's sampling: the CLI reports
+// it instead of measuring the same pair again.
+TEST(Anneal, FinalMeasureIsTheReturnedMeshMeasuredWithTheGuardSampling) {
+    auto same = [](const DistanceStats& a, const DistanceStats& b) {
+        return a.max == b.max && a.mean == b.mean && a.rms == b.rms && a.samples == b.samples;
+    };
+    for (size_t budget : {size_t(0), size_t(30000)}) {
+        ProgressiveMesh pm(cow(), SurfaceKind::general);
+        simplify_qem(pm, 116);
+        AnnealOptions o;
+        o.max_moves = moves(2000);
+        o.guard_sampling.samples_target = budget;
+        const AnnealResult r = anneal(pm, o);
+        const HausdorffResult h = hausdorff(cow(), compact(pm.current_mesh()), o.guard_sampling);
+        EXPECT_EQ(r.final_measure.hausdorff, h.hausdorff) << budget;
+        EXPECT_EQ(r.final_hausdorff, h.hausdorff) << budget;
+        EXPECT_TRUE(same(r.final_measure.forward, h.forward)) << budget;
+        EXPECT_TRUE(same(r.final_measure.backward, h.backward)) << budget;
+        if (budget) EXPECT_LE(h.backward.samples, budget + cow().vertex_count()) << "the budget reached the measurer";
+        else EXPECT_GT(h.backward.samples, 30000u + cow().vertex_count());
+    }
+}
+
 TEST(Anneal, TerrainTinHasNoFlipAndKeepsItsArea) {
     ProgressiveMesh pm(blanca(), SurfaceKind::terrain);
     simplify_qem(pm, 70);
