@@ -132,7 +132,7 @@ static int run_simplify(const std::vector<std::string>& argv) {
     write_ply(*out_path, output, comments);
 
     // The annealer's guard has just measured this mesh against the input with the same sampling
-    // (the output only drops nothing and keeps the vertex order: current_mesh() is compact).
+    // (compact() changes nothing here: current_mesh() holds only referenced vertices, in order).
     const HausdorffResult h = sa && ao.guard_true_hausdorff ? ar.final_measure : hausdorff(input, output, sampling);
     nlohmann::json out = {
         {"method", method_name},

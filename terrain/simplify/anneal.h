@@ -72,7 +72,9 @@ struct AnnealOptions {
     size_t moves_per_temperature = 100;  // L
     double fixed_temperature = -1;
     int backward_level = 0;      // SaEnergy backward samples: grid level per current triangle (0: by kind)
-    double forward_weight = 1;   // SaEnergy: forward distances count this many times the backward ones
+    // SaEnergy: forward distances count this many times the backward ones (so do the field max,
+    // target_error and the repairs' worst sample; the measurer's figures are never weighted)
+    double forward_weight = 1;
     double local_share = 0.5;    // tuned: share of expansions at the worst sample, and of local collapses
     // tuned with keep_best: every this many moves, return to the best state and try a repair (split
     // the trees down to the worst sample, collapse back greedily; see anneal.cpp). 0: never.
