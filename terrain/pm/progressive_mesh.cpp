@@ -591,10 +591,22 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
     // its shape (kind 1) and needs no geometric test.
     const auto same_place = [](Vec3 u, Vec3 v) { return u.x == v.x && u.y == v.y && u.z == v.z; };
     const uint8_t kind_a = same_place(npos_[a], npos_[p]), kind_b = same_place(npos_[b], npos_[p]);
+    // Which child holds the original corner: one look when it is a child itself, else the
+    // children's leaf boxes when only one holds it (far from the leaves, the climb is the split's
+    // main cost in random order), else the climb.
+    const XYBox& box_a = nodes_[a].leaf_box;
+    const XYBox& box_b = nodes_[b].leaf_box;
+    const auto holds = [](const XYBox& x, Vec3 v) { return v.x >= x.min_x && v.x <= x.max_x && v.y >= x.min_y && v.y <= x.max_y; };
     for (uint32_t t : star(p)) {
         ScratchTri s{t, cur_[t], 0};
         const int i = corner_index(s.c, p);
-        const uint32_t c = down_to_child(orig_.triangles[t][i], p);
+        const uint32_t leaf = orig_.triangles[t][i];
+        uint32_t c = parent_[leaf] == p ? leaf : kNone;
+        if (c == kNone) {
+            const Vec3 at = orig_.positions[leaf];
+            const bool in_a = holds(box_a, at), in_b = holds(box_b, at);
+            c = in_a != in_b ? (in_a ? a : b) : down_to_child(leaf, p);
+        }
         if (c != a && c != b) return "broken collapse tree";
         s.c[i] = c;
         s.kind = c == a ? kind_a : kind_b;
@@ -1455,6 +1467,17 @@ ProgressiveMesh ProgressiveMesh::load(const std::string& path) {
             if (p != kNone && pm.nodes_[p].child[0] != id && pm.nodes_[p].child[1] != id)
                 throw std::runtime_error("node " + std::to_string(id) + ": parent " + std::to_string(p) +
                                          " does not list it as a child");
+        }
+        // Leaf boxes are exactly what the collapses made (region queries and check_expand's choice
+        // of child rely on them); children come before their parent, so one pass in id order.
+        const auto same_box = [](const XYBox& x, const XYBox& y) {
+            return x.min_x == y.min_x && x.min_y == y.min_y && x.max_x == y.max_x && x.max_y == y.max_y;
+        };
+        for (uint64_t id = 0; id < nn; ++id) {
+            const CollapseNode& n = pm.nodes_[id];
+            const XYBox want = id < nv ? point_box(pm.orig_.positions[id])
+                                       : box_union(pm.nodes_[n.child[0]].leaf_box, pm.nodes_[n.child[1]].leaf_box);
+            if (!same_box(n.leaf_box, want)) throw std::runtime_error("node " + std::to_string(id) + ": bad leaf box");
         }
         // A node's side triangles are the ones its collapse removed: each has one original corner
         // under child[0], one under child[1] and one outside the node's tree, and no triangle dies

@@ -617,6 +617,23 @@ TEST(ProgressiveMesh, SaveLoadRoundTripAndCorruptFiles) {
         write_all(bad, rel);
         EXPECT_NE(load_error(bad).find("relevant vertex out of range"), std::string::npos) << load_error(bad);
     }
+    // a collapse node whose leaf box is not the union of its children's (check_expand picks a
+    // child by the boxes, region queries select by them)
+    {
+        const size_t nv = pm.original().vertex_count(), nt = pm.original().triangles.size();
+        std::vector<char> box = bytes;
+        const size_t at = 24 + nv * 24 + nt * 12 + nv * 68 + 28;  // the first collapse node's min_x
+        double min_x = 0, max_x = 0;
+        std::memcpy(&min_x, box.data() + at, 8);
+        std::memcpy(&max_x, box.data() + at + 16, 8);
+        ASSERT_LT(min_x, max_x);
+        const double narrower = 0.5 * (min_x + max_x);
+        std::memcpy(box.data() + at + 16, &narrower, 8);
+        const uint32_t crc = uint32_t(crc32(0L, reinterpret_cast<const Bytef*>(box.data()), uInt(box.size() - 4)));
+        std::memcpy(box.data() + box.size() - 4, &crc, 4);
+        write_all(bad, box);
+        EXPECT_NE(load_error(bad).find("bad leaf box"), std::string::npos) << load_error(bad);
+    }
     // A version-1 file (no relevant-vertex records) still loads: the same forest and cut, nodes
     // without a record, and it still expands back to the original.
     {
