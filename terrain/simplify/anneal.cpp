@@ -140,7 +140,7 @@ public:
     }
     void accept() { en_.commit(); }
 
-    // Undo of an accepted move (roll back to the best state); the energy is rebuilt by the caller.
+    // Undo of an accepted move (roll back to the best state); the caller restores the energy.
     // False (the move stays) when it cannot be undone (see reject).
     bool undo_mesh(const Move& mv) {
         const uint32_t q = resolve(mv.q);
@@ -175,6 +175,9 @@ public:
         en_.begin();
         bool rebuilt = false;
         size_t forced = 0;
+        // Forced splits per repair: a million forward samples' worth (the cow: every split may be
+        // forced; a terrain crop's 263 k posts: three). Set when each forced split rebuilt the
+        // energy; kept since, as the repairs' schedule and results were tuned with it.
         const size_t max_forced = std::max<size_t>(1, 1000000 / std::max<size_t>(1, en_.forward_samples()));
         auto split = [&](uint32_t v) {
             if (pm_.expand(v)) {
@@ -192,14 +195,25 @@ public:
                     return true;
                 }
             }
-            // else force_expand (its expansions come in one call: the energy is rebuilt, and an
-            // undone repair then rebuilds it again instead of rolling back). A rebuild visits every
-            // sample, so a repair rebuilds about a million forward samples at most (the cow: every
-            // split may be forced; a terrain crop's 263 k posts: three).
+            // else force_expand: its expansions come in one call (valid at the end, not in between),
+            // so the energy takes them in one update, read off the journal. Were there a collapse
+            // among them, the energy is rebuilt (and an undone repair then rebuilds it again
+            // instead of rolling back).
+            const size_t jf = journal.size();
             if (forced >= max_forced || !pm_.force_expand(v)) return false;
             ++forced;
-            en_.recompute_all();
-            rebuilt = true;
+            expanded_.clear();
+            bool only_expansions = true;
+            for (size_t i = jf; i < journal.size(); ++i) {
+                only_expansions &= journal[i].expanded;
+                expanded_.push_back(journal[i].node);
+            }
+            if (only_expansions) {
+                en_.after_expansions(expanded_.data(), expanded_.size());
+            } else {
+                en_.recompute_all();
+                rebuilt = true;
+            }
             return true;
         };
         const size_t limit = f0 + 64;
@@ -499,6 +513,7 @@ private:
     std::vector<std::pair<uint32_t, uint32_t>> edges_;
     std::vector<std::pair<double, std::pair<uint32_t, uint32_t>>> scored_;
     std::vector<ProgressiveMesh::Change> journal_;  // of the repair under way, when the caller set none
+    std::vector<uint32_t> expanded_;                // a forced split's expansions
 };
 
 }  // namespace
@@ -569,18 +584,25 @@ AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& 
     if (o.watch_error > 0 && best_max <= o.watch_error) r.watch_seconds = 0;
     double next_report = 1.0, temperature = t0, elapsed = 0;
     const size_t L = std::max<size_t>(1, o.moves_per_temperature);
+    // Back to the best state: the moves since, undone; the energy from its checkpoint at that state
+    // (recomputed when that is gone, or when a move could not be undone and the state differs).
     auto roll_back_to = [&](size_t len) {
         if (log.size() <= len) return;
+        bool all = true;
         while (log.size() > len) {
-            if (!an.undo_mesh(log.back())) break;  // rare: keep the state reached so far
+            if (!an.undo_mesh(log.back())) {  // rare: keep the state reached so far
+                all = false;
+                break;
+            }
             log.pop_back();
             ++r.rolled_back;
         }
-        energy.recompute_all();
+        if (!all || !energy.restore_checkpoint()) energy.recompute_all();
     };
     const bool repairs = o.repair_every > 0 && o.keep_best && o.proposal == AnnealProposal::tuned;
     size_t next_repair = o.repair_every;
     std::uniform_real_distribution<double> unit(0.0, 1.0);
+    if (o.keep_best) energy.checkpoint();  // the best state so far: the start
     for (size_t iter = 0;; ++iter) {
         // The clock is read every 64 proposals: at 1e5 moves/s a steady_clock call is not free.
         if ((iter & 63) == 0) elapsed = seconds_since(t_start);
@@ -621,6 +643,7 @@ AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& 
             if (m < best_max || (m == best_max && e < best_e)) {
                 best_max = m, best_e = e, best_len = log.size();
                 r.best_seconds = seconds_since(t_start);
+                energy.checkpoint();
             }
         }
         if (repairs && r.moves >= next_repair) {
@@ -637,6 +660,7 @@ AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& 
             r.repairs_kept += kept;
             e = an.energy();
             best_max = an.field_max(), best_e = e, best_len = 0;
+            energy.checkpoint();
             if (kept) r.best_seconds = seconds_since(t_start);
             // Repairs take at most about half the work: the next one waits at least as many moves
             // as this one cost (a repair measures hundreds of collapses; on a large mesh that is
@@ -650,6 +674,7 @@ AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& 
     r.final_temperature = temperature;
     r.seconds = seconds_since(t_start);
     if (o.keep_best) roll_back_to(best_len);
+    energy.drop_checkpoint();
     if (o.guard_true_hausdorff) {
         r.final_measure = hausdorff(pm.original(), pm.current_mesh(), o.guard_sampling);
         r.final_hausdorff = r.final_measure.hausdorff;

@@ -379,6 +379,8 @@ void SaEnergy::recompute_all() {
     }
     recording_ = rec;
     log_.clear();
+    held_valid_ = false;  // the log that led back to a checkpoint is gone
+    move_mark_ = 0;
 }
 
 // Forward values of the trees of `full` (every leaf checked unless the shortcut below applies) and
@@ -643,14 +645,65 @@ void SaEnergy::after_expand(uint32_t p) {
     update(n.child.data(), 2, &p, 1, p);
 }
 
+void SaEnergy::after_expansions(const uint32_t* expanded, size_t n) {
+    if (n == 0) return;
+    // The nodes they made visible; every triangle whose image changed has one as a corner (an
+    // expansion only renames corners and revives side triangles, two of whose corners are new).
+    batch_.clear();
+    for (size_t i = 0; i < n; ++i)
+        for (uint32_t c : pm_.node(expanded[i]).child)
+            if (pm_.is_visible(c)) batch_.push_back(c);
+    update(batch_.data(), batch_.size(), expanded, n, expanded[0]);
+}
+
 void SaEnergy::after_collapse(uint32_t q) {
     const CollapseNode& n = pm_.node(q);
     update(&q, 1, n.child.data(), 2, q);
 }
 
 void SaEnergy::begin() {
+    if (held_) {  // inside a checkpoint: this operation's changes start here, the earlier ones stay
+        move_mark_ = log_.size();
+        return;
+    }
     log_.clear();
     recording_ = true;
+}
+
+void SaEnergy::commit() {
+    if (held_) {  // kept for restore_checkpoint(), up to about as many entries as samples
+        // (beyond that, replaying the log back costs about what recompute_all() does, and it would
+        // keep growing for as long as no better state comes)
+        if (log_.size() > size_t(nv_) + nt_ + 65536) {
+            log_.clear();
+            held_valid_ = false;
+            move_mark_ = 0;
+        }
+        return;
+    }
+    log_.clear();
+    recording_ = false;
+}
+
+void SaEnergy::checkpoint() {
+    log_.clear();
+    recording_ = true;
+    held_ = held_valid_ = true;
+    move_mark_ = 0;
+}
+
+bool SaEnergy::restore_checkpoint() {
+    if (!held_ || !held_valid_) return false;
+    rollback_to(0);
+    move_mark_ = 0;
+    return true;
+}
+
+void SaEnergy::drop_checkpoint() {
+    held_ = held_valid_ = false;
+    log_.clear();
+    recording_ = false;
+    move_mark_ = 0;
 }
 
 void SaEnergy::rollback_to(size_t mark) {
@@ -681,6 +734,10 @@ void SaEnergy::rollback_to(size_t mark) {
 }
 
 void SaEnergy::rollback() {
+    if (held_) {
+        rollback_to(move_mark_);
+        return;
+    }
     rollback_to(0);
     recording_ = false;
 }

@@ -62,12 +62,24 @@ public:
     // recollapse that made node q visible.
     void after_expand(uint32_t p);
     void after_collapse(uint32_t q);
+    // Several expansions made in one call (force_expand), the mesh valid after them though not in
+    // between: one update over everything they changed, as a sequence of after_expand() would give.
+    void after_expansions(const uint32_t* expanded, size_t n);
 
     // Undo log: begin() starts recording, rollback() restores every value changed since, commit()
     // drops the record.
     void begin();
     void rollback();
-    void commit() { log_.clear(); recording_ = false; }
+    void commit();
+    // Checkpoint (the annealer's best state): from checkpoint() on every change is kept, commit()
+    // keeps an operation's changes and rollback() undoes only the operation since its begin(), so
+    // that restore_checkpoint() brings back every value of the checkpoint, in time proportional to
+    // the changes since, where recompute_all() visits every sample. It returns false (nothing
+    // done) when a recompute_all() came in between; the caller then recomputes. The checkpoint
+    // stays set after a restore; drop_checkpoint() ends it.
+    void checkpoint();
+    bool restore_checkpoint();
+    void drop_checkpoint();
     // Nested undo while recording: mark() now, rollback_to(mark) later restores the values changed
     // in between and keeps recording (an outer rollback() still goes back to begin()).
     size_t mark() const { return log_.size(); }
@@ -159,10 +171,13 @@ private:
     // undo log
     std::vector<LogEntry> log_;
     bool recording_ = false;
+    bool held_ = false, held_valid_ = false;  // checkpoint set; its log complete
+    size_t move_mark_ = 0;                    // inside a checkpoint: where the current begin() started
     // scratch
     std::vector<uint32_t> changed_mark_;  // per triangle: epoch when found changed
     std::vector<uint32_t> node_mark_;
     uint32_t epoch_ = 0;
+    std::vector<uint32_t> batch_;
     std::vector<uint32_t> changed_, moved_, leaves_, stack_, cand_, nodes_full_, nodes_partial_;
     std::vector<TriGeo> geo_, cgeo_;
     std::vector<double> ctr2_;

@@ -146,6 +146,94 @@ TEST(SaEnergy, ForwardWeightScalesTheForwardSideOnly) {
     EXPECT_THROW(SaEnergy(pm, bad), std::invalid_argument);
 }
 
+// A checkpoint keeps every change after it: random moves (committed, rolled back, kept) and then
+// the mesh's journal undone to the checkpoint, restore_checkpoint() gives the values a from-scratch
+// build of that state has, and recompute_all() in between makes it refuse.
+// A QEM cut with its energy, the mesh's operations journaled.
+struct Journaled {
+    ProgressiveMesh pm;
+    SaEnergyOptions eo;
+    std::vector<ProgressiveMesh::Change> journal;
+    Journaled(const Mesh& mesh, SurfaceKind kind, size_t faces) : pm(mesh, kind) {
+        simplify_qem(pm, faces);
+        pm.set_journal(&journal);
+    }
+};
+
+void check_checkpoint(const Mesh& mesh, SurfaceKind kind, size_t faces, uint64_t seed) {
+    Journaled j(mesh, kind, faces);
+    ProgressiveMesh& pm = j.pm;
+    const SaEnergyOptions& eo = j.eo;
+    std::vector<ProgressiveMesh::Change>& journal = j.journal;
+    SaEnergy en(pm, eo);
+    en.checkpoint();
+    size_t rolled = 0;
+    random_moves(pm, en, steps(60), seed, rolled);
+    ASSERT_FALSE(journal.empty());
+    pm.undo(journal, 0);
+    ASSERT_TRUE(en.restore_checkpoint());
+    expect_same(pm, en, eo, "restored checkpoint");
+    // and again from the same checkpoint (it stays set)
+    random_moves(pm, en, steps(20), seed + 1, rolled);
+    pm.undo(journal, 0);
+    ASSERT_TRUE(en.restore_checkpoint());
+    expect_same(pm, en, eo, "restored checkpoint, twice");
+    en.recompute_all();
+    EXPECT_FALSE(en.restore_checkpoint());
+    en.drop_checkpoint();
+}
+
+TEST(SaEnergy, CheckpointRestoresExactlyOnCow) { check_checkpoint(cow(), SurfaceKind::general, 116, 31); }
+TEST(SaEnergy, CheckpointRestoresExactlyOnTerrain) { check_checkpoint(blanca(), SurfaceKind::terrain, 140, 41); }
+
+// force_expand's several expansions in one update equal a from-scratch build, and roll back.
+void check_forced(const Mesh& mesh, SurfaceKind kind, size_t faces) {
+    Journaled j(mesh, kind, faces);
+    ProgressiveMesh& pm = j.pm;
+    const SaEnergyOptions& eo = j.eo;
+    std::vector<ProgressiveMesh::Change>& journal = j.journal;
+    SaEnergy en(pm, eo);
+    size_t batches = 0, largest = 0;
+    for (int round = 0; round < 200 && batches < 6; ++round) {
+        const std::vector<uint32_t> vis = pm.visible_nodes();
+        uint32_t v = kNone;
+        for (size_t i = 0; i < vis.size() && v == kNone; ++i) {
+            const uint32_t x = vis[(i * 7919 + size_t(round) * 104729) % vis.size()];
+            if (!pm.is_leaf(x) && !pm.why_not_expand(x).empty()) v = x;
+        }
+        if (v == kNone) break;
+        const double before = en.energy();
+        const size_t j0 = journal.size();
+        en.begin();
+        if (!pm.force_expand(v)) {
+            en.commit();
+            continue;
+        }
+        std::vector<uint32_t> expanded;
+        for (size_t i = j0; i < journal.size(); ++i) {
+            ASSERT_TRUE(journal[i].expanded);
+            expanded.push_back(journal[i].node);
+        }
+        en.after_expansions(expanded.data(), expanded.size());
+        expect_same(pm, en, eo, "after a forced expansion");
+        largest = std::max(largest, expanded.size());
+        ++batches;
+        if (batches % 2 == 0) {  // undo mesh and energy: back to the values before
+            pm.undo(journal, j0);
+            en.rollback();
+            EXPECT_EQ(en.energy(), before);
+            expect_same(pm, en, eo, "forced expansion rolled back");
+        } else {
+            en.commit();
+        }
+    }
+    EXPECT_GE(batches, 2u);
+    EXPECT_GE(largest, 2u) << "no forced expansion opened a neighbour";
+}
+
+TEST(SaEnergy, ForcedExpansionsInOneUpdateOnCow) { check_forced(cow(), SurfaceKind::general, 116); }
+TEST(SaEnergy, ForcedExpansionsInOneUpdateOnTerrain) { check_forced(blanca(), SurfaceKind::terrain, 140); }
+
 // Backward samples per current triangle: the level-n barycentric grid without its corners; the
 // default level is 8 on terrain, 4 on general meshes, and an explicit level wins.
 TEST(SaEnergy, BackwardLevelDefaultsBySurfaceKind) {
