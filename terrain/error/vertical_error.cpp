@@ -57,6 +57,12 @@ struct Grid {
 
 double cross2(double ax, double ay, double bx, double by) { return ax * by - ay * bx; }
 
+double segment_distance_xy(Vec3 p, Vec3 a, Vec3 b) {
+    const double dx = b.x - a.x, dy = b.y - a.y, l2 = dx * dx + dy * dy;
+    const double t = l2 > 0 ? std::clamp(((p.x - a.x) * dx + (p.y - a.y) * dy) / l2, 0.0, 1.0) : 0.0;
+    return std::hypot(p.x - a.x - t * dx, p.y - a.y - t * dy);
+}
+
 void check_indices(const Mesh& m, const char* which) {
     if (m.triangles.empty()) throw std::invalid_argument(std::string("vertical_error: the ") + which + " mesh has no triangle");
     for (const Triangle& t : m.triangles)
@@ -103,10 +109,14 @@ VerticalError vertical_error(const Mesh& original, const Mesh& simplified) {
 
     // --- original posts located in the simplified triangles
     Grid tri_grid;
+    // A post may lie outside the simplified border by up to the border tolerance (see
+    // progressive_mesh.h): boxes padded by it, so the triangle it is measured on is listed in its cell.
+    const double outside_tol = border_tolerance_xy(original);
     tri_grid.build(bounds, simplified.triangles.size(), [&](uint32_t i) {
         const Triangle& t = simplified.triangles[i];
         Box3 b;
         for (uint32_t v : t) b.add(sp[v]);
+        b.min.x -= outside_tol, b.min.y -= outside_tol, b.max.x += outside_tol, b.max.y += outside_tol;
         return std::pair{b.min, b.max};
     });
     std::vector<char> used(op.size(), 0);
@@ -117,7 +127,7 @@ VerticalError vertical_error(const Mesh& original, const Mesh& simplified) {
         const Vec3 p = op[v];
         const size_t c = static_cast<size_t>(tri_grid.cy(p.y) * tri_grid.nx + tri_grid.cx(p.x));
         bool found = false;
-        double z = 0;
+        double z = 0, nearest = INFINITY, z_nearest = 0;
         for (uint32_t k = tri_grid.start[c]; k < tri_grid.start[c + 1] && !found; ++k) {
             const Triangle& t = simplified.triangles[tri_grid.items[k]];
             const Vec3 a = sp[t[0]], b = sp[t[1]], cc = sp[t[2]];
@@ -126,10 +136,19 @@ VerticalError vertical_error(const Mesh& original, const Mesh& simplified) {
             const double w0 = signed_area2_xy(p, b, cc), w1 = signed_area2_xy(a, p, cc), w2 = signed_area2_xy(a, b, p);
             // A tolerance relative to the triangle's size, so that posts on an edge are found.
             const double tol = -1e-12 * area;
-            if (w0 < tol || w1 < tol || w2 < tol) continue;
-            z = (w0 * a.z + w1 * b.z + w2 * cc.z) / (w0 + w1 + w2);
+            const double height = (w0 * a.z + w1 * b.z + w2 * cc.z) / (w0 + w1 + w2);
+            if (w0 < tol || w1 < tol || w2 < tol) {
+                // outside: its xy distance, for a post just outside the border (the plane extended)
+                if (outside_tol > 0) {
+                    const double dist = std::min({segment_distance_xy(p, a, b), segment_distance_xy(p, b, cc), segment_distance_xy(p, cc, a)});
+                    if (dist < nearest) nearest = dist, z_nearest = height;
+                }
+                continue;
+            }
+            z = height;
             found = true;
         }
+        if (!found && nearest <= outside_tol) z = z_nearest, found = true;
         if (!found) {
             ++r.posts_outside;
             continue;

@@ -19,7 +19,10 @@ struct VerticalError {
     Vec3 max_at{};         // xy of the max, z of the original surface there
     size_t posts = 0;      // original vertices located in the simplified mesh
     size_t crossings = 0;  // proper crossings of an original edge with a simplified edge
-    size_t posts_outside = 0;      // original vertices (used by a triangle) outside the simplified mesh
+    // original vertices (used by a triangle) outside the simplified mesh by more than the border
+    // tolerance (border_tolerance_xy(original)); those within it are measured on the nearest
+    // triangle's plane
+    size_t posts_outside = 0;
     size_t flipped_triangles = 0;  // simplified triangles with signed xy area <= 0
 };
 

@@ -1,6 +1,7 @@
 #include "terrain/mesh/mesh.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <unordered_map>
@@ -114,6 +115,25 @@ size_t count_non_ccw_xy(const Mesh& mesh) {
     for (const Triangle& t : mesh.triangles)
         if (signed_area2_xy(mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]]) <= 0) ++bad;
     return bad;
+}
+
+double border_tolerance_xy(const Mesh& mesh) {
+    // A border edge is a directed edge whose reverse no triangle holds.
+    std::vector<uint64_t> edges;
+    edges.reserve(mesh.triangles.size() * 3);
+    for (const Triangle& t : mesh.triangles)
+        for (int k = 0; k < 3; ++k) edges.push_back(uint64_t(t[k]) << 32 | t[(k + 1) % 3]);
+    std::sort(edges.begin(), edges.end());
+    std::vector<double> lengths;
+    for (const uint64_t e : edges) {
+        const uint32_t a = uint32_t(e >> 32), b = uint32_t(e);
+        if (std::binary_search(edges.begin(), edges.end(), uint64_t(b) << 32 | a)) continue;
+        const Vec3 d = mesh.positions[b] - mesh.positions[a];
+        lengths.push_back(std::sqrt(d.x * d.x + d.y * d.y));
+    }
+    if (lengths.empty()) return 0;
+    std::nth_element(lengths.begin(), lengths.begin() + long(lengths.size() / 2), lengths.end());
+    return 1e-3 * lengths[lengths.size() / 2];
 }
 
 Mesh compact(const Mesh& mesh) {

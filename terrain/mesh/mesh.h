@@ -60,6 +60,13 @@ long euler_characteristic(const Mesh& mesh);
 // Number of triangles whose signed xy area is <= 0 (flipped or degenerate in a terrain TIN).
 size_t count_non_ccw_xy(const Mesh& mesh);
 
+// How far (in xy) a terrain's simplified border may stray from its original border: 1/1000 of
+// the median xy length of the original border edges (0 without border). A grid triangulated in a
+// metric frame (ENU, UTM) has curved borders: its rows and columns of posts are arcs there (the
+// crop of the benchmarks turns by 9e-6 rad per post), so a border held exactly could never lose a
+// post. Within this tolerance a 73 m grid's border may be simplified to chords of about 2 km.
+double border_tolerance_xy(const Mesh& mesh);
+
 // Drops vertices no triangle uses and renumbers the rest, keeping their order.
 Mesh compact(const Mesh& mesh);
 

@@ -31,8 +31,6 @@ namespace {
 // must sit well above it, or slivers with no defined plane enter the mesh (point location and
 // interpolation inside them return garbage heights).
 constexpr double kAreaEps = 1e-9;
-// Collinearity tolerance for removing a border vertex of a terrain: |cross| <= eps * (l1^2 + l2^2).
-constexpr double kCollinearEps = 1e-9;
 constexpr size_t kTxBudget = 1u << 16;  // expansion attempts per force_expand call
 
 uint32_t size_class(uint32_t cap) {
@@ -81,6 +79,24 @@ ProgressiveMesh::ProgressiveMesh(Mesh original, SurfaceKind kind) : orig_(std::m
     visible_.assign(n, 1);
     rebuild_from_cut();
     build_grid();
+    build_border();
+}
+
+void ProgressiveMesh::build_border() {
+    border_next_.clear();
+    border_tol_ = 0;
+    if (kind_ != SurfaceKind::terrain) return;
+    std::vector<uint64_t> edges;
+    edges.reserve(orig_.triangles.size() * 3);
+    for (const Triangle& t : orig_.triangles)
+        for (int k = 0; k < 3; ++k) edges.push_back(uint64_t(t[k]) << 32 | t[(k + 1) % 3]);
+    std::sort(edges.begin(), edges.end());
+    border_next_.assign(orig_.positions.size(), kNone);
+    for (const uint64_t e : edges) {
+        const uint32_t a = uint32_t(e >> 32), b = uint32_t(e);
+        if (!std::binary_search(edges.begin(), edges.end(), uint64_t(b) << 32 | a)) border_next_[a] = b;
+    }
+    border_tol_ = border_tolerance_xy(orig_);
 }
 
 // The per-node arrays get room for a whole forest (2n - 1 nodes) at once, then half as much again
@@ -518,10 +534,28 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
         if (nborder != 2) return "non-manifold border vertex";
         const uint32_t w = border_nb[0] == to ? border_nb[1] : border_nb[0];
         const Vec3 p = position(from), u = position(to) - p, v = position(w) - p;
-        const double cr = u.x * v.y - u.y * v.x;
-        const double l = u.x * u.x + u.y * u.y + v.x * v.x + v.y * v.y;
-        if (!(std::abs(cr) <= kCollinearEps * l) || !(u.x * v.x + u.y * v.y < 0))
-            return "border vertex not on a straight border";
+        if (!(u.x * v.x + u.y * v.y < 0)) return "border vertex not on a straight border";
+        // The new border edge w-to (or to-w) stands for the original border posts between its ends:
+        // every one must lie within border_tol_ of it, so no post falls outside the mesh by more
+        // (and the mesh reaches no farther beyond the data). The loop runs with the mesh on its
+        // left; from -> to in a triangle of the star means the order w, from, to.
+        bool forward = false;
+        for (uint32_t t : sf)
+            for (int i = 0; i < 3; ++i)
+                if (cur_[t][i] == from && cur_[t][(i + 1) % 3] == to) forward = true;
+        const uint32_t first = nodes_[forward ? w : to].position_leaf, last = nodes_[forward ? to : w].position_leaf;
+        const uint32_t mid = nodes_[from].position_leaf;
+        const Vec3 a = orig_.positions[first], d = orig_.positions[last] - a;
+        const double len = std::sqrt(d.x * d.x + d.y * d.y);
+        bool passed = false;
+        uint32_t x = border_next_[first];
+        for (size_t steps = 0; x != last; x = border_next_[x]) {
+            if (x == kNone || ++steps > border_next_.size()) return "border chain broken";
+            passed |= x == mid;
+            const Vec3 e = orig_.positions[x] - a;
+            if (!(std::abs(d.x * e.y - d.y * e.x) <= border_tol_ * len)) return "border vertex not on a straight border";
+        }
+        if (!passed) return "border chain broken";
     }
     if (reuse != kNone) {
         const auto& sd = nodes_[reuse].side;
@@ -1540,6 +1574,7 @@ ProgressiveMesh ProgressiveMesh::load(const std::string& path) {
         if (pm.kind_ == SurfaceKind::terrain && (count_non_ccw_xy(pm.orig_) || count_non_ccw_xy(current)))
             throw std::runtime_error("terrain mesh has triangles that are not counter-clockwise in xy");
         pm.build_grid();
+        pm.build_border();
         return pm;
     } catch (const std::runtime_error& e) {
         throw std::runtime_error(where + e.what());

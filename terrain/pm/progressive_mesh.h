@@ -29,8 +29,10 @@
 namespace terrain {
 
 // terrain: a 2.5D TIN; no triangle may have signed xy area <= 0, and a border vertex may only be
-// removed when it lies on the straight border line between its border neighbours (no post may
-// fall outside the mesh). general: a closed or bordered manifold; no face normal may flip.
+// removed when every original border post between its border neighbours lies within
+// border_tolerance_xy() of the new border edge (no post falls outside the mesh by more, and the
+// mesh reaches no farther past the data). general: a closed or bordered manifold; no face normal
+// may flip.
 enum class SurfaceKind : uint8_t { terrain, general };
 
 // Thrown when an operation finds that a step cannot be taken back, which a forest built by these
@@ -235,6 +237,7 @@ private:
     double compute_error(uint32_t v);
     void collect_region(const XYBox& region, std::vector<uint32_t>& out);
     void build_grid();
+    void build_border();
     void rebuild_from_cut();
     uint32_t forest_order(std::vector<uint32_t>& renumber, std::vector<uint32_t>& order) const;
     void grow_node_arrays(size_t n);
@@ -267,6 +270,11 @@ private:
     std::vector<uint8_t> tx_flag_;                    // per triangle, during expand_transaction
     std::vector<std::array<uint32_t, 3>> tx_start_;
     size_t face_count_ = 0, carrying_count_ = 0;
+
+    // terrain: the original border loop (next post with the mesh on its left; kNone inside) and
+    // how far a simplified border may stray from it (border_tolerance_xy)
+    std::vector<uint32_t> border_next_;
+    double border_tol_ = 0;
 
     // xy grid over the original vertices (region queries)
     double grid_x0_ = 0, grid_y0_ = 0, grid_inv_ = 1;

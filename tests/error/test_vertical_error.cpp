@@ -96,3 +96,27 @@ TEST(VerticalError, CountsPostsOutsideAndFlippedTriangles) {
 
     EXPECT_THROW(vertical_error(Mesh{}, o), std::invalid_argument);
 }
+
+// A post outside the simplified mesh by no more than border_tolerance_xy(original) (1e-3 of the
+// median original border edge) is measured on the nearest triangle's plane, extended; one farther
+// out is counted outside. Original: grid(2) on z = x + 2y with post (1, 0) pushed out to -y.
+TEST(VerticalError, PostsJustOutsideTheBorderAreMeasuredOnTheExtendedPlane) {
+    for (const double out : {0.9e-3, 1.1e-3}) {
+        Mesh o = grid(2, false, [](double x, double y) { return x + 2 * y; });
+        o.positions[1].y = -out;
+        o.positions[1].z = 0.5;  // the plane has 1 - 2 out there
+        ASSERT_DOUBLE_EQ(border_tolerance_xy(o), 1e-3);
+        Mesh s = corners(o);
+        s.positions[0].z = 0, s.positions[1].z = 2, s.positions[2].z = 6, s.positions[3].z = 4;  // z = x + 2y
+        const VerticalError e = vertical_error(o, s);
+        if (out < 1e-3) {
+            EXPECT_EQ(e.posts_outside, 0u);
+            EXPECT_EQ(e.posts, 9u);
+            EXPECT_NEAR(e.max_at_posts, 0.5 - 2 * out, 1e-12);  // |0.5 - (1 - 2 out)|
+        } else {
+            EXPECT_EQ(e.posts_outside, 1u);
+            EXPECT_EQ(e.posts, 8u);
+            EXPECT_NEAR(e.max_at_posts, 0, 1e-12);
+        }
+    }
+}

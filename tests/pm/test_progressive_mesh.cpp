@@ -408,6 +408,43 @@ TEST(ProgressiveMesh, IllegalCollapsesAreRefusedWithAReason) {
     }
 }
 
+// A terrain border may lose a post when every original border post between the new border edge's
+// ends lies within border_tolerance_xy() of it (1e-3 of the median border edge: 1e-3 here), the
+// posts removed before included. Bottom row of grid(5): posts 1 and 2 pushed outwards (to -y) by
+// 1.2 and 0.8 tolerances.
+TEST(ProgressiveMesh, BorderPostsGoWithinTheToleranceOfTheChordTheyLeave) {
+    Mesh m = grid(5);
+    const double tol = border_tolerance_xy(m);
+    ASSERT_DOUBLE_EQ(tol, 1e-3);
+    m.positions[1].y = -1.2 * tol;
+    m.positions[2].y = -0.8 * tol;
+    {
+        // 2 alone, between 1 and 3: 0.2 tol off the chord 1-3
+        ProgressiveMesh pm(m, SurfaceKind::terrain);
+        EXPECT_EQ(pm.why_not_collapse(2, 3), "");
+    }
+    ProgressiveMesh pm(m, SurfaceKind::terrain);
+    // 1, between 0 and 2: 0.8 tol off the chord 0-2
+    EXPECT_EQ(pm.why_not_collapse(1, 0), "");
+    const uint32_t q = pm.collapse(1, 0);
+    ASSERT_NE(q, kNone);
+    // now 2 stands between q (at post 0) and 3: itself 0.8 tol off the chord 0-3, but post 1,
+    // gone already, 1.2 tol: refused
+    expect_refused(pm, 2, 3, "border vertex not on a straight border");
+    // the corner still may not go, whatever the tolerance
+    expect_refused(pm, 4, 3, "border vertex not on a straight border");
+    // once 1 is back, 2 may go again
+    ASSERT_TRUE(pm.expand(q));
+    EXPECT_EQ(pm.why_not_collapse(2, 3), "");
+    // a bump beyond the tolerance stays
+    Mesh bump = grid(5);
+    bump.positions[3].y = -1.01e-3;
+    ProgressiveMesh pb(bump, SurfaceKind::terrain);
+    expect_refused(pb, 3, 2, "border vertex not on a straight border");
+    expect_refused(pb, 3, 4, "border vertex not on a straight border");
+    EXPECT_EQ(pb.why_not_collapse(2, 1), "");  // 2 is half the bump off the chord 1-3
+}
+
 // ---------------------------------------------------------------- selective refinement
 
 namespace {

@@ -1,14 +1,18 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <map>
+#include <set>
 #include <vector>
 
 #include "terrain/error/hausdorff.h"
 #include "terrain/error/vertical_error.h"
+#include "terrain/ingest/ingest.h"
 #include "terrain/mesh/mesh_io.h"
 #include "terrain/simplify/greedy.h"
 #include "terrain/simplify/qem.h"
+#include "terrain/triangulate/delaunay.h"
 #include "tests/error/test_meshes.h"
 
 using namespace terrain;
@@ -127,6 +131,61 @@ TEST(Simplify, ClosedMeshOddTargetStopsOneAbove) {
     const SimplifyResult s = simplify_shortest_edge(same, cow().face_count());
     EXPECT_TRUE(s.exact);
     EXPECT_EQ(s.collapses, 0u);
+}
+
+// The sample DEM as the CLI triangulates it: WGS 84 posts in a local ENU frame, where its rows and
+// columns are arcs, so no border post is exactly on the chord of its neighbours. Simplified, the
+// border loses most of its posts (held exactly, it kept every one: 1,196 of the 1,786 vertices'
+// worth at 1 %), and every original border post stays within the tolerance of the new border.
+TEST(Simplify, CurvedGridBorderIsSimplifiedWithinTheTolerance) {
+    IngestOptions io;
+    io.z_units = "ft";
+    const IngestResult r = ingest(TERRAIN_SAMPLES "/blanca.asc", io);
+    TriangulateOptions to;
+    to.post_spacing = r.post_spacing_m;
+    to.grid_width = r.raster_width;
+    to.grid_cells = &r.raster_cells;
+    const Mesh tin = triangulate(r.enu, to);
+    ASSERT_GE(tin.face_count(), 2u * 299 * 299);
+    const double tol = border_tolerance_xy(tin);
+    EXPECT_GT(tol, 0.05);  // 1e-3 of a 73.5 m or 92.1 m post spacing
+    EXPECT_LT(tol, 0.1);
+    // border edges: directed edges without their reverse
+    auto border_edges = [](const Mesh& m) {
+        std::set<std::pair<uint32_t, uint32_t>> all, border;
+        for (const Triangle& t : m.triangles)
+            for (int k = 0; k < 3; ++k) all.insert({t[k], t[(k + 1) % 3]});
+        for (const auto& [a, b] : all)
+            if (!all.count({b, a})) border.insert({a, b});
+        return border;
+    };
+    std::set<uint32_t> posts;
+    for (const auto& [a, b] : border_edges(tin)) posts.insert(a);
+    ASSERT_EQ(posts.size(), 4u * 299);
+    for (size_t target : {size_t(1786), size_t(3572)}) {
+        const Mesh out = simplify_checked(tin, SurfaceKind::terrain, Method(qem), target);
+        const auto border = border_edges(out);
+        EXPECT_LT(border.size() * 4, posts.size()) << target;
+        // every original border post within the tolerance of the simplified border (brute force)
+        double worst = 0;
+        for (uint32_t v : posts) {
+            const Vec3 p = tin.positions[v];
+            double best = INFINITY;
+            for (const auto& [a, b] : border) {
+                const Vec3 u = out.positions[a], w = out.positions[b];
+                const double dx = w.x - u.x, dy = w.y - u.y;
+                const double t = std::clamp(((p.x - u.x) * dx + (p.y - u.y) * dy) / (dx * dx + dy * dy), 0.0, 1.0);
+                best = std::min(best, std::hypot(p.x - u.x - t * dx, p.y - u.y - t * dy));
+            }
+            worst = std::max(worst, best);
+        }
+        EXPECT_LE(worst, tol * (1 + 1e-9)) << target;
+        EXPECT_GT(worst, 0) << target;  // the border did move: the test sees curved borders
+        const VerticalError v = vertical_error(tin, out);
+        EXPECT_EQ(v.posts_outside, 0u);
+        EXPECT_EQ(v.posts, tin.vertex_count());
+        EXPECT_EQ(v.flipped_triangles, 0u);
+    }
 }
 
 TEST(Simplify, TerrainTinExactCountNoFlipNoPostOutside) {
