@@ -569,19 +569,23 @@ uint32_t SaEnergy::locate(uint32_t leaf) {
     std::vector<uint32_t> seen = leaves_, ring;
     for (int depth = 0; depth < 64 && !leaves_.empty(); ++depth) {
         std::vector<uint32_t> next_ring;
+        bool closer = false;
         for (uint32_t v : leaves_) {
             for (uint32_t t : pm_.star(v)) {
                 TriGeo g;
                 fill_geo(t, g);
                 double inside = 0;
                 leaf_value(p, g, inside);
-                if (inside > best_in) best_in = inside, best = t;
+                if (inside > best_in) best_in = inside, best = t, closer = true;
             }
             pm_.neighbours(v, ring);
             for (uint32_t w : ring)
                 if (std::find(seen.begin(), seen.end(), w) == seen.end()) seen.push_back(w), next_ring.push_back(w);
         }
-        if (best_in >= 0) break;
+        // Held; or a ring that came no closer: the post lies outside the mesh (a border post
+        // within the border tolerance, progressive_mesh.h), and the nearest triangle is the best
+        // so far (the rings only go farther from it).
+        if (best_in >= 0 || (!closer && best != kNone)) break;
         leaves_ = std::move(next_ring);
     }
     return best;

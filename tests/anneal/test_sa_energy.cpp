@@ -4,6 +4,7 @@
 // bound and, at the original mesh, every value is 0).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -23,6 +24,22 @@ const Mesh& cow() {
 }
 const Mesh& blanca() {
     static const Mesh m = terrain::testing::ascii_grid_tin(TERRAIN_SAMPLES "/blanca.asc", 60, 60);
+    return m;
+}
+
+// The same grid with its rows bent into parabolas (y + k (x - xc)^2, k = 1 / (2 x 8,270 km)), as a
+// parallel of latitude bends in an ENU frame at 37.6 N: no border post on a row lies on the chord
+// of its neighbours, and a simplified border cuts the southern row's posts off by up to the
+// border tolerance (progressive_mesh.h).
+const Mesh& bent_blanca() {
+    static const Mesh m = [] {
+        Mesh b = blanca();
+        double xc = 0;
+        for (const Vec3& p : b.positions) xc += p.x;
+        xc /= double(b.positions.size());
+        for (Vec3& p : b.positions) p.y += 6e-8 * (p.x - xc) * (p.x - xc);
+        return b;
+    }();
     return m;
 }
 
@@ -111,6 +128,41 @@ void check_incremental(const Mesh& mesh, SurfaceKind kind, size_t faces, uint64_
 
 TEST(SaEnergy, IncrementalEqualsFromScratchOnCow) { check_incremental(cow(), SurfaceKind::general, 116, 11); }
 TEST(SaEnergy, IncrementalEqualsFromScratchOnTerrain) { check_incremental(blanca(), SurfaceKind::terrain, 140, 21); }
+TEST(SaEnergy, IncrementalEqualsFromScratchOnACurvedBorder) { check_incremental(bent_blanca(), SurfaceKind::terrain, 140, 51); }
+
+// Posts outside the simplified mesh (by no more than the border tolerance) are measured on the
+// plane of the nearest triangle, found here by brute force over the whole current mesh.
+TEST(SaEnergy, PostsOutsideACurvedBorderAreMeasuredOnTheNearestTriangle) {
+    const Mesh& bent = bent_blanca();
+    ProgressiveMesh pm(bent, SurfaceKind::terrain);
+    simplify_qem(pm, 140);
+    const SaEnergy en(pm);
+    const Mesh cur = pm.current_mesh();
+    const double tol = border_tolerance_xy(bent);
+    auto segment = [](Vec3 p, Vec3 a, Vec3 b) {
+        const double dx = b.x - a.x, dy = b.y - a.y;
+        const double t = std::clamp(((p.x - a.x) * dx + (p.y - a.y) * dy) / (dx * dx + dy * dy), 0.0, 1.0);
+        return std::hypot(p.x - a.x - t * dx, p.y - a.y - t * dy);
+    };
+    size_t outside = 0;
+    for (uint32_t l = 0; l < bent.positions.size(); ++l) {
+        const Vec3 p = bent.positions[l];
+        double nearest = INFINITY, z = 0;
+        for (const Triangle& t : cur.triangles) {
+            const Vec3 a = cur.positions[t[0]], b = cur.positions[t[1]], c = cur.positions[t[2]];
+            const double area = signed_area2_xy(a, b, c);
+            const double w0 = signed_area2_xy(p, b, c) / area, w1 = signed_area2_xy(a, p, c) / area, w2 = 1 - w0 - w1;
+            const double d = std::min({w0, w1, w2}) >= 0 ? 0 : std::min({segment(p, a, b), segment(p, b, c), segment(p, c, a)});
+            if (d < nearest) nearest = d, z = w0 * a.z + w1 * b.z + w2 * c.z;
+        }
+        if (nearest == 0) continue;
+        ++outside;
+        EXPECT_LE(nearest, tol * (1 + 1e-9)) << l;
+        EXPECT_NEAR(en.leaf_distance(l), std::abs(z - p.z), 1e-9 * (1 + std::abs(z - p.z))) << l;
+    }
+    EXPECT_GT(outside, 0u);
+}
+
 TEST(SaEnergy, IncrementalEqualsFromScratchWithAForwardWeight) {
     check_incremental(cow(), SurfaceKind::general, 116, 12, 1.7);
     check_incremental(blanca(), SurfaceKind::terrain, 140, 22, 0.6);
