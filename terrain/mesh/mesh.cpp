@@ -117,24 +117,33 @@ size_t count_non_ccw_xy(const Mesh& mesh) {
     return bad;
 }
 
-double border_tolerance_xy(const Mesh& mesh) {
-    // A border edge is a directed edge whose reverse no triangle holds.
+std::vector<uint32_t> border_successors(const Mesh& mesh) {
     std::vector<uint64_t> edges;
     edges.reserve(mesh.triangles.size() * 3);
     for (const Triangle& t : mesh.triangles)
         for (int k = 0; k < 3; ++k) edges.push_back(uint64_t(t[k]) << 32 | t[(k + 1) % 3]);
     std::sort(edges.begin(), edges.end());
-    std::vector<double> lengths;
+    std::vector<uint32_t> next(mesh.positions.size(), UINT32_MAX);
     for (const uint64_t e : edges) {
         const uint32_t a = uint32_t(e >> 32), b = uint32_t(e);
-        if (std::binary_search(edges.begin(), edges.end(), uint64_t(b) << 32 | a)) continue;
-        const Vec3 d = mesh.positions[b] - mesh.positions[a];
+        if (!std::binary_search(edges.begin(), edges.end(), uint64_t(b) << 32 | a)) next[a] = b;
+    }
+    return next;
+}
+
+double border_tolerance_xy(const Mesh& mesh, const std::vector<uint32_t>& successors) {
+    std::vector<double> lengths;
+    for (uint32_t a = 0; a < successors.size(); ++a) {
+        if (successors[a] == UINT32_MAX) continue;
+        const Vec3 d = mesh.positions[successors[a]] - mesh.positions[a];
         lengths.push_back(std::sqrt(d.x * d.x + d.y * d.y));
     }
     if (lengths.empty()) return 0;
     std::nth_element(lengths.begin(), lengths.begin() + long(lengths.size() / 2), lengths.end());
     return 1e-3 * lengths[lengths.size() / 2];
 }
+
+double border_tolerance_xy(const Mesh& mesh) { return border_tolerance_xy(mesh, border_successors(mesh)); }
 
 Mesh compact(const Mesh& mesh) {
     std::vector<uint32_t> remap(mesh.positions.size(), UINT32_MAX);

@@ -66,6 +66,12 @@ size_t count_non_ccw_xy(const Mesh& mesh);
 // crop of the benchmarks turns by 9e-6 rad per post), so a border held exactly could never lose a
 // post. Within this tolerance a 73 m grid's border may be simplified to chords of about 2 km.
 double border_tolerance_xy(const Mesh& mesh);
+// The same from border_successors(mesh), for a caller that has them.
+double border_tolerance_xy(const Mesh& mesh, const std::vector<uint32_t>& successors);
+
+// Per vertex, the next vertex along the border with the mesh on its left (the head of its border
+// edge: a directed edge whose reverse no triangle holds); UINT32_MAX for a vertex off the border.
+std::vector<uint32_t> border_successors(const Mesh& mesh);
 
 // Drops vertices no triangle uses and renumbers the rest, keeping their order.
 Mesh compact(const Mesh& mesh);

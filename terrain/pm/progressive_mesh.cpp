@@ -86,17 +86,8 @@ void ProgressiveMesh::build_border() {
     border_next_.clear();
     border_tol_ = 0;
     if (kind_ != SurfaceKind::terrain) return;
-    std::vector<uint64_t> edges;
-    edges.reserve(orig_.triangles.size() * 3);
-    for (const Triangle& t : orig_.triangles)
-        for (int k = 0; k < 3; ++k) edges.push_back(uint64_t(t[k]) << 32 | t[(k + 1) % 3]);
-    std::sort(edges.begin(), edges.end());
-    border_next_.assign(orig_.positions.size(), kNone);
-    for (const uint64_t e : edges) {
-        const uint32_t a = uint32_t(e >> 32), b = uint32_t(e);
-        if (!std::binary_search(edges.begin(), edges.end(), uint64_t(b) << 32 | a)) border_next_[a] = b;
-    }
-    border_tol_ = border_tolerance_xy(orig_);
+    border_next_ = border_successors(orig_);  // UINT32_MAX off the border: kNone
+    border_tol_ = border_tolerance_xy(orig_, border_next_);
 }
 
 // The per-node arrays get room for a whole forest (2n - 1 nodes) at once, then half as much again
