@@ -109,6 +109,10 @@ public:
         }
         return kNone;
     }
+    // terrain: the next post of the ORIGINAL border loop (mesh on its left), kNone off the border
+    // and on general meshes. A current border edge a -> b stands for the original border posts
+    // from a's position leaf to b's along it.
+    uint32_t border_successor(uint32_t leaf) const { return border_next_.empty() ? kNone : border_next_[leaf]; }
     bool is_boundary(uint32_t v) const;                   // v has a border edge
     bool is_boundary_edge(uint32_t a, uint32_t b) const;  // edge ab has exactly one alive triangle
     // The visible ancestor of original vertex `leaf` (trace up the tree to the cut).

@@ -359,7 +359,7 @@ void SaEnergy::recompute_all() {
         for (uint32_t l = 0; l < nv_; ++l) {
             // A post on an edge (grid posts along a long border edge) can read a hair below 0 in
             // both triangles: within 1e-9 of a barycentric unit it is held.
-            if (!(depth[l] >= -1e-9)) leaf_arg_[l] = locate(l);
+            if (!(depth[l] >= -1e-9)) leaf_arg_[l] = outside_triangle(l);
             const uint32_t t = leaf_arg_[l];
             if (t == kNone) continue;
             next_[l] = head_[t];
@@ -558,9 +558,37 @@ void SaEnergy::set_next(uint32_t l, uint32_t n) {
     next_[l] = n;
 }
 
+// The triangle that measures post `leaf` when no current triangle holds it in xy, by one rule for
+// the from-scratch build and the update (so that both give the post the same value):
+//  - a post that is a current vertex: a triangle of its star (distance 0);
+//  - an original border post: the triangle of the current border edge that stands for it (the
+//    original border walked forward to the first post that is a current vertex r, then the
+//    border edge into r), so a post cut off by a simplified border is measured on the plane of
+//    the triangle whose edge cut it off;
+//  - any other post (off the border but within the tolerance of a border chord, which scattered
+//    data allows): locate(). Such a post can keep a triangle that a from-scratch build would not
+//    pick after a sliver next to it changes (no test of ours reaches one: grid posts stand a
+//    whole cell inside the border).
+uint32_t SaEnergy::outside_triangle(uint32_t leaf) {
+    const uint32_t rep = pm_.representative(leaf);
+    if (rep != kNone && pm_.node(rep).position_leaf == leaf && !pm_.star(rep).empty()) return pm_.star(rep)[0];
+    uint32_t r = pm_.border_successor(leaf);
+    for (size_t steps = 0; r != kNone && r != leaf && steps < nv_; ++steps, r = pm_.border_successor(r)) {
+        const uint32_t v = pm_.representative(r);
+        if (v == kNone || pm_.node(v).position_leaf != r || pm_.star(v).empty()) continue;
+        for (uint32_t t : pm_.star(v)) {
+            const auto c = pm_.current_triangle(t);
+            for (int i = 0; i < 3; ++i)
+                if (c[i] == v && pm_.triangle_across(t, c[(i + 2) % 3], v) == kNone) return t;
+        }
+        break;  // r is a vertex of no border edge: not a border this post stands on
+    }
+    return locate(leaf);
+}
+
 // A current triangle holding post `leaf` in xy: the star of its representative first, then rings
 // around it (a post can lie in a triangle its own tree does not touch), the least-outside one when
-// rounding leaves it in none. Only for the from-scratch build.
+// rounding leaves it in none. Only for posts no triangle holds (outside_triangle()).
 uint32_t SaEnergy::locate(uint32_t leaf) {
     const Vec3 p = pm_.original().positions[leaf];
     uint32_t best = kNone;
@@ -606,24 +634,62 @@ void SaEnergy::bucket_slot(uint32_t t) {
     set_slot(t, fw2_ * mx, fwp_ * sm);
 }
 
-// The changed triangles before the operation covered the same polygon as the changed (alive)
-// triangles after it: their posts go to whichever of the new ones holds them.
+void SaEnergy::unlink(uint32_t t, uint32_t l) {
+    if (head_[t] == l) {
+        set_head(t, next_[l]);
+        return;
+    }
+    for (uint32_t x = head_[t]; x != kNone; x = next_[x])
+        if (next_[x] == l) {
+            set_next(x, next_[l]);
+            return;
+        }
+}
+
+// Inside the mesh, the changed triangles before the operation covered the same polygon as the
+// changed (alive) triangles after it: their posts go to whichever of the new ones holds them. At
+// the border the polygon can change by slivers: a collapse that removes an ear leaves the ear's
+// posts to no changed triangle (they go to outside_triangle(), perhaps an unchanged one), and an
+// expansion that revives a sliver outside an unchanged triangle takes over posts from its bucket
+// (the posts the sliver's border edges stand for, unless that triangle still holds them).
 void SaEnergy::update_buckets() {
     moved_.clear();
+    touched_.clear();  // unchanged triangles whose bucket gains or loses a post
     for (uint32_t t : changed_) {
         for (uint32_t l = head_[t]; l != kNone; l = next_[l]) moved_.push_back(l);
         set_head(t, kNone);
     }
+    const Mesh& m = pm_.original();
     cgeo_.clear();
     cgeo_id_.clear();
-    for (uint32_t t : changed_)
-        if (pm_.is_alive(t)) {
-            TriGeo g;
-            fill_geo(t, g);
-            cgeo_.push_back(g);
-            cgeo_id_.push_back(t);
+    for (uint32_t t : changed_) {
+        if (!pm_.is_alive(t)) continue;
+        TriGeo g;
+        fill_geo(t, g);
+        cgeo_.push_back(g);
+        cgeo_id_.push_back(t);
+        const auto c = pm_.current_triangle(t);
+        for (int i = 0; i < 3; ++i) {
+            const uint32_t first = pm_.node(c[i]).position_leaf, last = pm_.node(c[(i + 1) % 3]).position_leaf;
+            if (pm_.border_successor(first) == kNone || pm_.triangle_across(t, c[i], c[(i + 1) % 3]) != kNone) continue;
+            // the original border posts from the edge's start (a post that has just become a vertex
+            // may sit in the bucket of the triangle whose border edge stood for it) to before its end
+            uint32_t l = first;
+            for (size_t steps = 0; l != kNone && l != last && steps < nv_; ++steps, l = pm_.border_successor(l)) {
+                const uint32_t u = leaf_arg_[l];
+                if (u == kNone || changed_mark_[u] == epoch_ || !pm_.is_alive(u)) continue;  // moved already
+                TriGeo gu;
+                fill_geo(u, gu);
+                double inside = 0;
+                leaf_value(m.positions[l], gu, inside);
+                if (inside >= -1e-9) continue;  // still held where it is
+                unlink(u, l);
+                touched_.push_back(u);
+                set_leaf(l, leaf_d2_[l], kNone);
+                moved_.push_back(l);
+            }
         }
-    const Mesh& m = pm_.original();
+    }
     for (uint32_t l : moved_) {
         uint32_t best = kNone;
         double best_in = -INFINITY;
@@ -633,15 +699,23 @@ void SaEnergy::update_buckets() {
             if (inside > best_in) best_in = inside, best = cgeo_id_[i];
             if (inside >= 0) break;
         }
-        if (best == kNone) continue;  // cannot happen: an operation never leaves no triangle
+        if (!(best_in >= -1e-9)) best = outside_triangle(l);
+        if (best == kNone) {  // no triangle at all (not in a valid TIN): as the from-scratch build
+            set_leaf(l, 0, kNone);
+            continue;
+        }
         set_next(l, head_[best]);
         set_head(best, l);
+        if (changed_mark_[best] != epoch_) touched_.push_back(best);
     }
     visited_ += moved_.size();
     for (uint32_t t : changed_) {
         if (pm_.is_alive(t)) bucket_slot(t);
         else set_slot(t, 0, 0);
     }
+    std::sort(touched_.begin(), touched_.end());
+    touched_.erase(std::unique(touched_.begin(), touched_.end()), touched_.end());
+    for (uint32_t t : touched_) bucket_slot(t);
 }
 
 void SaEnergy::after_expand(uint32_t p) {

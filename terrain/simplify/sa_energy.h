@@ -12,7 +12,11 @@
 // Terrain: every original post is kept in the bucket of the current triangle that holds it in xy,
 // and measured by its vertical distance to that triangle (the vertical error at the posts). An
 // operation re-triangulates a polygon of the TIN, so the posts of the changed triangles are
-// exactly the posts the new triangles hold: only those are relocated and measured again.
+// the posts the new triangles hold: only those are relocated and measured again. A post no
+// triangle holds (a border post cut off by a simplified border, within the border tolerance) is
+// measured on the extended plane of the triangle whose border edge stands for it
+// (outside_triangle()); at the border the re-triangulated polygon can grow or shrink by slivers,
+// so the posts the changed triangles' border edges stand for are taken from unchanged buckets too.
 // Backward (current -> original): each current triangle carries a fixed barycentric grid of
 // samples (level n: the (n+1)(n+2)/2 grid points minus the three corners, which are original
 // vertices); a sample's distance is the smaller of its distance to the original triangle whose
@@ -101,6 +105,9 @@ public:
     // tree; terrain: the farthest post of the worst bucket); kNone when the max is a backward sample.
     uint32_t worst_leaf() const;
     double leaf_distance(uint32_t leaf) const;            // forward value of an original vertex
+    // The current triangle it is measured on (general: the nearest; terrain: the one holding it,
+    // or outside_triangle()); kNone when none.
+    uint32_t leaf_triangle(uint32_t leaf) const { return leaf_arg_[leaf]; }
     // Max over the forward values of the node's tree (general) or its star's buckets (terrain), and
     // the backward values of its star.
     double node_error(uint32_t visible_node) const;
@@ -141,7 +148,9 @@ private:
     void collect_leaves(uint32_t v);
     void update_buckets();                        // terrain: relocate the posts of changed_
     void bucket_slot(uint32_t t);                 // terrain: forward slot of triangle t from its bucket
+    uint32_t outside_triangle(uint32_t leaf);     // terrain: the triangle of a post none holds
     uint32_t locate(uint32_t leaf);               // terrain: a current triangle holding the post in xy
+    void unlink(uint32_t t, uint32_t l);          // terrain: post l out of triangle t's bucket
     void set_head(uint32_t t, uint32_t l);
     void set_next(uint32_t l, uint32_t n);
 
@@ -178,7 +187,7 @@ private:
     std::vector<uint32_t> node_mark_;
     uint32_t epoch_ = 0;
     std::vector<uint32_t> batch_;
-    std::vector<uint32_t> changed_, moved_, leaves_, stack_, cand_, nodes_full_, nodes_partial_;
+    std::vector<uint32_t> changed_, moved_, touched_, leaves_, stack_, cand_, nodes_full_, nodes_partial_;
     std::vector<TriGeo> geo_, cgeo_;
     std::vector<double> ctr2_;
     std::vector<uint32_t> geo_id_, cgeo_id_;

@@ -57,7 +57,9 @@ void expect_same(const ProgressiveMesh& pm, const SaEnergy& inc, const SaEnergyO
     EXPECT_NEAR(inc.energy(), fresh.energy(), tol * fresh.energy()) << where;
     EXPECT_NEAR(inc.max_error(), fresh.max_error(), tol * (1 + fresh.max_error())) << where;
     for (uint32_t l = 0; l < pm.original().positions.size(); ++l)
-        ASSERT_NEAR(inc.leaf_distance(l), fresh.leaf_distance(l), tol * (1 + fresh.leaf_distance(l))) << where << " leaf " << l;
+        ASSERT_NEAR(inc.leaf_distance(l), fresh.leaf_distance(l), tol * (1 + fresh.leaf_distance(l)))
+            << where << " leaf " << l << ", on triangle " << inc.leaf_triangle(l) << " (from scratch: " << fresh.leaf_triangle(l)
+            << "), representative " << pm.representative(l) << " at leaf " << pm.node(pm.representative(l)).position_leaf;
     for (uint32_t t = 0; t < pm.original().triangles.size(); ++t)
         ASSERT_EQ(inc.triangle_max(t), fresh.triangle_max(t)) << where << " triangle " << t;
 }
@@ -128,7 +130,13 @@ void check_incremental(const Mesh& mesh, SurfaceKind kind, size_t faces, uint64_
 
 TEST(SaEnergy, IncrementalEqualsFromScratchOnCow) { check_incremental(cow(), SurfaceKind::general, 116, 11); }
 TEST(SaEnergy, IncrementalEqualsFromScratchOnTerrain) { check_incremental(blanca(), SurfaceKind::terrain, 140, 21); }
-TEST(SaEnergy, IncrementalEqualsFromScratchOnACurvedBorder) { check_incremental(bent_blanca(), SurfaceKind::terrain, 140, 51); }
+TEST(SaEnergy, IncrementalEqualsFromScratchOnACurvedBorder) {
+    for (size_t faces : {100, 140, 220, 400})
+        for (uint64_t seed : {51, 52, 53}) {
+            SCOPED_TRACE(::testing::Message() << faces << " faces, seed " << seed);
+            check_incremental(bent_blanca(), SurfaceKind::terrain, faces, seed);
+        }
+}
 
 // Posts outside the simplified mesh (by no more than the border tolerance) are measured on the
 // plane of the nearest triangle, found here by brute force over the whole current mesh.
