@@ -60,7 +60,7 @@ class Annealer {
 public:
     Annealer(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& o)
         : pm_(pm), en_(energy), o_(o), rng_(o.seed),
-          own_q_(o.leaf_quadrics ? std::vector<Quadric>() : vertex_quadrics(pm.original())),
+          own_q_(o.leaf_quadrics ? std::vector<Quadric>() : vertex_quadrics(pm.original(), pm.kind())),
           leaf_q_(o.leaf_quadrics ? *o.leaf_quadrics : own_q_) {}
 
     double energy() const { return o_.energy == AnnealEnergy::max ? en_.max_error() : en_.energy(); }

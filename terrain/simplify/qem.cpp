@@ -34,7 +34,7 @@ double Quadric::evaluate(Vec3 v) const {
     return v.x * ax + v.y * ay + v.z * az + 2 * (q[6] * v.x + q[7] * v.y + q[8] * v.z) + q[9];
 }
 
-std::vector<Quadric> vertex_quadrics(const Mesh& mesh, double border_weight, size_t capacity) {
+std::vector<Quadric> vertex_quadrics(const Mesh& mesh, SurfaceKind kind, double border_weight, size_t capacity) {
     std::vector<Quadric> out;
     out.reserve(std::max(capacity, mesh.positions.size()));
     out.resize(mesh.positions.size());
@@ -74,11 +74,11 @@ std::vector<Quadric> vertex_quadrics(const Mesh& mesh, double border_weight, siz
         for (auto i = first; i != last;) {
             auto j = i + 1;
             while (j != last && j->hi == i->hi) ++j;
-            if (j - i == 1) {  // a border edge: the plane through it, perpendicular to its face
+            if (j - i == 1) {  // a border edge: a plane through it (see qem.h)
                 const Triangle& t = mesh.triangles[i->face];
-                const Vec3 a = P[t[i->k]], b = P[t[(i->k + 1) % 3]];
-                const Vec3 fn = face_normal(mesh, t);
-                Vec3 m = cross(b - a, fn);
+                const Vec3 a = P[t[i->k]], b = P[t[(i->k + 1) % 3]], e = b - a;
+                const Vec3 across = kind == SurfaceKind::terrain ? Vec3{e.y, -e.x, 0} : face_normal(mesh, t);
+                Vec3 m = cross(e, across);
                 const double ml = length(m);
                 if (ml > 0) {
                     m = m * (1.0 / ml);
@@ -132,7 +132,7 @@ SimplifyResult simplify_qem(ProgressiveMesh& pm, size_t target_faces, const QemO
     // simplified before) get the sum of their children, in creation order.
     // Room for a whole forest (fewer internal nodes than leaves, per simplification): growing one
     // node at a time copied and page-faulted the array a dozen times on the bunny.
-    cost.q = vertex_quadrics(pm.original(), options.border_weight, pm.node_count() + pm.original().positions.size());
+    cost.q = vertex_quadrics(pm.original(), pm.kind(), options.border_weight, pm.node_count() + pm.original().positions.size());
     cost.q.resize(std::max(cost.q.size(), pm.node_count()));
     for (uint32_t id = static_cast<uint32_t>(pm.original().positions.size()); id < pm.node_count(); ++id) {
         const CollapseNode& n = pm.node(id);

@@ -1,8 +1,8 @@
 // Quadric error metric simplification (Garland and Heckbert, "Surface Simplification Using Quadric
 // Error Metrics", 1997) restricted to endpoint placement: each edge offers both half-edge directions.
-// Plane quadrics are area-weighted; every border edge adds the plane through it perpendicular to its
-// face (Garland's boundary constraint) with a large weight, so borders are kept unless collapsing
-// along them is free. A node's quadric is the sum of its children's.
+// Plane quadrics are area-weighted; every border edge adds a plane through it (Garland's boundary
+// constraint; on terrain a horizontal-normal variant, see vertex_quadrics) with a large weight, so
+// borders are kept unless collapsing along them is free. A node's quadric is the sum of its children's.
 //
 // The cost of from -> to, by default, is Q_from(p_to) / w_from: the area-averaged squared distance
 // of the kept position from the planes that `from` stands for (the normalised form meshoptimizer
@@ -30,8 +30,15 @@ struct Quadric {
 };
 
 // Per original vertex: its faces' area-weighted plane quadrics plus the border penalty planes.
+// General meshes: Garland's border plane, through the edge and perpendicular to its face. Terrain:
+// the plane through the edge and the border's horizontal normal. Garland's plane stands nearly
+// upright along a terrain border, so it sees where the border runs in xy (which the border rule
+// already bounds, progressive_mesh.h) but not its height profile: on the Blanca crop at 10 %, QEM's
+// eight worst posts (30.0-30.9 m) all lay on the eastern edge; with the horizontal plane the crop's
+// max read 29.12 m 3D / 27.38 m vertical against 31.23 / 30.94 m, and its worst post lay inside.
 // `capacity`: room reserved for a caller that appends the forest's internal nodes.
-std::vector<Quadric> vertex_quadrics(const Mesh& mesh, double border_weight = 100.0, size_t capacity = 0);
+std::vector<Quadric> vertex_quadrics(const Mesh& mesh, SurfaceKind kind, double border_weight = 100.0,
+                                     size_t capacity = 0);
 
 struct QemOptions {
     bool include_kept_quadric = false;  // cost with Q_from + Q_to instead of Q_from

@@ -271,7 +271,7 @@ void anneal_level(ProgressiveMesh& pm, PostLocator& locator, const std::vector<u
     pm.set_journal(&journal);
     const auto t0 = std::chrono::steady_clock::now();
     auto since = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
-    if (quadrics.empty()) quadrics = vertex_quadrics(pm.original());  // once, for every level
+    if (quadrics.empty()) quadrics = vertex_quadrics(pm.original(), pm.kind());  // once, for every level
     SaEnergy energy(pm);
     AnnealOptions ao;
     ao.seed = seed;

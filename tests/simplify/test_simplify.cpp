@@ -222,10 +222,28 @@ TEST(Simplify, QuadricOfAPlaneIsSquaredDistanceTimesWeight) {
     EXPECT_DOUBLE_EQ(q.evaluate({5, -1, 4}), 3 * 4);
     // A single triangle: every corner lies on its plane and on its border planes.
     const Mesh tri = terrain::testing::unit_square(1);
-    const auto qs = vertex_quadrics(tri);
+    const auto qs = vertex_quadrics(tri, SurfaceKind::general);
     for (size_t v = 0; v < 4; ++v) EXPECT_NEAR(qs[v].evaluate(tri.positions[v]), 0, 1e-12);
     // Moving a corner off the border line costs the border penalty.
     EXPECT_GT(qs[0].evaluate({0.5, -0.5, 1}), 10.0);
+}
+
+// Terrain border planes hold the border edge and its horizontal normal: they charge a border
+// corner for leaving the border's height profile, where Garland's upright plane charges it for
+// leaving the border's line in xy (which on terrain the border rule bounds).
+TEST(Simplify, TerrainBorderPlanesHoldTheBorderHeightProfile) {
+    const Mesh sq = terrain::testing::unit_square(1);
+    const auto general = vertex_quadrics(sq, SurfaceKind::general), tin = vertex_quadrics(sq, SurfaceKind::terrain);
+    for (size_t v = 0; v < 4; ++v) EXPECT_NEAR(tin[v].evaluate(sq.positions[v]), 0, 1e-12);
+    const Vec3 up{0, 0, 2}, out{0, -1, 1};  // corner 0 raised by 1; moved 1 out across its border
+    // raised: only the face plane (weight: the area, 1/2 per face) in Garland's form; the two border
+    // planes (weight 100 x length^2) as well on terrain
+    EXPECT_NEAR(general[0].evaluate(up), 0.5 + 0.5, 1e-9);
+    EXPECT_NEAR(tin[0].evaluate(up), 0.5 + 0.5 + 100 + 100, 1e-9);
+    // moved out of the square in the data's plane: free on terrain (both border planes are z = 1
+    // here), one border penalty in Garland's form (the upright plane y = 0 of the edge it leaves)
+    EXPECT_NEAR(tin[0].evaluate(out), 0, 1e-9);
+    EXPECT_NEAR(general[0].evaluate(out), 100, 1e-9);
 }
 
 namespace {
