@@ -784,6 +784,10 @@ void ProgressiveMesh::apply_collapse(uint32_t from, uint32_t to, uint32_t q) {
     star_set(from, 0, 0, 0);
     star_set(to, 0, 0, 0);
     stars_[q] = {off, n, cap};
+    if (created) {
+        newest_ = q;
+        newest_old_parents_ = {parent_[from], parent_[to]};
+    }
     nodes_[from].parent = parent_[from] = q;
     nodes_[to].parent = parent_[to] = q;
     set_visible(from, false);
@@ -857,6 +861,7 @@ void ProgressiveMesh::undo(std::vector<Change>& journal, size_t from) {
                 throw CorruptForest("progressive mesh: cannot undo the collapse into node " + std::to_string(p));
             }
             apply_expand(p);
+            if (is_discardable(p)) drop_newest();  // its entry goes with this undo
         }
     }
     journal.resize(std::min(journal.size(), from));
@@ -892,6 +897,45 @@ uint32_t ProgressiveMesh::collapse(uint32_t from, uint32_t to) {
 bool ProgressiveMesh::recollapse(uint32_t p) {
     if (!why_not_recollapse(p).empty()) return false;
     apply_collapse(nodes_[p].child[0], nodes_[p].child[1], p);
+    return true;
+}
+
+bool ProgressiveMesh::is_discardable(uint32_t q) const {
+    if (q != newest_ || q + 1 != nodes_.size() || visible_[q] || parent_[q] != kNone) return false;
+    for (uint32_t c : nodes_[q].child)
+        if (!visible_[c] || parent_[c] != q) return false;
+    return true;
+}
+
+void ProgressiveMesh::drop_newest() {
+    const uint32_t q = newest_;
+    const std::array<uint32_t, 2> ch = nodes_[q].child;
+    for (int k = 0; k < 2; ++k) nodes_[ch[k]].parent = parent_[ch[k]] = newest_old_parents_[k];
+    nodes_.pop_back();
+    relevant_.pop_back();
+    parent_.pop_back();
+    npos_.pop_back();
+    star_set(q, 0, 0, 0);
+    err_valid_[q] = 0;
+    forced_[q] = 0;
+    vis_pos_[q] = kNone;
+    newest_ = kNone;
+}
+
+bool ProgressiveMesh::discard(uint32_t q) {
+    if (!is_discardable(q)) return false;
+    if (journal_) {
+        std::vector<Change>& j = *journal_;
+        size_t at = j.size();
+        for (size_t i = j.size(); i-- > 1 && i + 4 >= j.size();)
+            if (j[i].node == q && j[i].expanded && j[i - 1].node == q && !j[i - 1].expanded) {
+                at = i - 1;
+                break;
+            }
+        if (at == j.size()) return false;
+        j.erase(j.begin() + at, j.begin() + at + 2);
+    }
+    drop_newest();
     return true;
 }
 
@@ -1367,6 +1411,7 @@ void ProgressiveMesh::compact() {
     stars_.assign(kept, StarRef{});
     err_valid_.assign(kept, 0);
     forced_.assign(forced.begin(), forced.end());
+    newest_ = kNone;  // ids renumbered
     rebuild_from_cut();
     std::copy(err.begin(), err.end(), err_valid_.begin());  // the same stars: cached errors still hold
     forced_list_.clear();
@@ -1566,6 +1611,7 @@ ProgressiveMesh ProgressiveMesh::load(const std::string& path) {
             throw std::runtime_error("terrain mesh has triangles that are not counter-clockwise in xy");
         pm.build_grid();
         pm.build_border();
+        pm.newest_ = kNone;  // a loaded forest's nodes are recorded ones, never to be discarded
         return pm;
     } catch (const std::runtime_error& e) {
         throw std::runtime_error(where + e.what());

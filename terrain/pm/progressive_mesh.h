@@ -150,6 +150,14 @@ public:
     // p, adjacent through exactly p's side triangles, and the collapse legal. False otherwise.
     bool recollapse(uint32_t node);
     std::string why_not_recollapse(uint32_t node) const;
+    // Forgets `node`, the newest collapse node, once expand(node) has taken its collapse back: the
+    // forest is as before that collapse (its children's parents restored) and the next collapse
+    // gets the id. A search that tries collapses and takes most back (the annealer) otherwise keeps
+    // one dead node per try: on the cow, 350,000 more moves held 210 MB more. False, and nothing
+    // changed, unless node is the newest node, invisible, its children visible under it, and (with
+    // a journal set) its collapse and expansion are among the journal's last four entries, one
+    // right after the other; they are erased from it (together they change nothing).
+    bool discard(uint32_t node);
 
     // ET(v) of the paper: the distance between the tree's leaves (original vertices) and the current
     // star of v. terrain: max |dz| of each leaf against the star triangle containing it in xy (a leaf
@@ -196,7 +204,9 @@ public:
     // Reverts entries [from, end) of `journal` in reverse order and erases them: each is the exact
     // inverse of a state change that happened, so it is always legal (checked topologically; a
     // failure throws CorruptForest). A collapse that created a node is undone by expanding it:
-    // the node stays in the forest, invisible.
+    // the node stays in the forest, invisible, unless it is the newest node, which is then
+    // forgotten as by discard() (a trial collapse undone at once leaves nothing behind; its id
+    // goes to the next collapse).
     void undo(std::vector<Change>& journal, size_t from);
 
     // --- persistence: versioned binary file (original vertices and triangles, forest, current cut).
@@ -253,6 +263,8 @@ private:
     void star_push(uint32_t v, uint32_t t);
     void star_remove(uint32_t v, uint32_t t);
     void set_visible(uint32_t v, bool on);
+    bool is_discardable(uint32_t node) const;  // discard()'s conditions but the journal's
+    void drop_newest();
     void invalidate_error(uint32_t v) { err_valid_[v] = 0; }
 
     Mesh orig_;
@@ -297,6 +309,10 @@ private:
     mutable uint32_t q_id_ = kNone, q_leaf_ = kNone;  // the not-yet-created collapse node during a check
     mutable std::array<uint32_t, 2> e_tris_{kNone, kNone}, e_third_{kNone, kNone};
     size_t expand_ops_ = 0, collapse_ops_ = 0;
+    // the newest node (kNone: none since the last renumbering) and its children's parents before
+    // it, which discard() restores
+    uint32_t newest_ = kNone;
+    std::array<uint32_t, 2> newest_old_parents_{kNone, kNone};
     size_t tx_attempts_ = 0;  // expansion attempts inside force_expand transactions, ever (refine's work bound)
     std::vector<Change>* journal_ = nullptr;  // not owned
     void journal(uint32_t node, bool expanded);

@@ -92,6 +92,7 @@ public:
                 if (q == kNone) continue;
                 if (pm_.face_count() != f0) {
                     if (!pm_.expand(q)) throw std::logic_error("anneal: cannot undo a collapse: " + pm_.why_not_expand(q));
+                    forget(q);
                     continue;
                 }
                 en_.after_collapse(q);
@@ -111,6 +112,7 @@ public:
                 if (q == kNone) continue;
                 if (pm_.face_count() != f0) {
                     if (!pm_.expand(q)) throw std::logic_error("anneal: cannot undo a collapse: " + pm_.why_not_expand(q));
+                    forget(q);
                     continue;
                 }
                 en_.after_collapse(q);
@@ -128,26 +130,47 @@ public:
     // triangle): then q is collapsed again (legal: the very state it was made in) and the move is
     // kept. Returns false in that case.
     bool reject(const Move& mv) {
-        const uint32_t q = resolve(mv.q);
-        if (!pm_.expand(q)) throw std::logic_error("anneal: cannot undo a collapse: " + pm_.why_not_expand(q));
-        if (try_close(resolve(mv.p)) == kNone) {
-            if (!pm_.recollapse(q)) throw std::logic_error("anneal: cannot redo a collapse: " + pm_.why_not_recollapse(q));
+        if (!pm_.expand(resolve(mv.q))) throw std::logic_error("anneal: cannot undo a collapse: " + pm_.why_not_expand(resolve(mv.q)));
+        if (!take_back(mv)) {
             en_.commit();
             return false;
         }
         en_.rollback();
         return true;
     }
+
+    // q's collapse has just been taken back by expand(q): the forest forgets the node when it can
+    // (ProgressiveMesh::discard), so rejected moves do not grow it, and q's id, taken by the next
+    // collapse, loses its memoised quadric. True when forgotten.
+    bool forget(uint32_t q) {
+        if (!pm_.discard(q)) return false;
+        forget_dropped_ids();
+        return true;
+    }
+    // Memoised quadrics of ids the forest has dropped (discard, undo) are stale once a collapse
+    // takes the id again.
+    void forget_dropped_ids() { node_q_ok_.resize(std::min(node_q_ok_.size(), pm_.node_count())); }
+
+    // After expand(q) of a move: closes p again. q is forgotten first when it can be, which also
+    // gives p back the children q's collapse took from it (p then closes under its own id, where
+    // otherwise p's collapse is made again as a new node). When p cannot be closed the collapse is
+    // made again, in the state it was made in (under q's id, also when q was forgotten), and false
+    // is returned: the move stays.
+    bool take_back(const Move& mv) {
+        const uint32_t q = resolve(mv.q);
+        const bool forgotten = forget(q);
+        if (try_close(resolve(mv.p)) != kNone) return true;
+        if (forgotten ? pm_.collapse(mv.from, mv.to) != q : !pm_.recollapse(q))
+            throw std::logic_error("anneal: cannot redo a collapse: " + pm_.why_not_recollapse(q));
+        return false;
+    }
     void accept() { en_.commit(); }
 
     // Undo of an accepted move (roll back to the best state); the caller restores the energy.
     // False (the move stays) when it cannot be undone (see reject).
     bool undo_mesh(const Move& mv) {
-        const uint32_t q = resolve(mv.q);
-        if (!pm_.expand(q)) return false;
-        if (try_close(resolve(mv.p)) != kNone) return true;
-        if (!pm_.recollapse(q)) throw std::logic_error("anneal: cannot redo a collapse: " + pm_.why_not_recollapse(q));
-        return false;
+        if (!pm_.expand(resolve(mv.q))) return false;
+        return take_back(mv);
     }
 
     // Large-neighbourhood move (a "repair"; not in the paper). A single move cannot leave a state
@@ -284,6 +307,7 @@ public:
                 const double m = en_.max_error(), en = energy();
                 if (pm_.face_count() >= f0 && (m < best_m || (m == best_m && en < best_e))) best_m = m, best_e = en, best = {v, u};
                 pm_.undo(journal, jm);
+                forget_dropped_ids();
                 en_.rollback_to(em);
             }
             if (late || best.first == kNone) break;
@@ -297,6 +321,7 @@ public:
             en_.commit();
         } else {
             pm_.undo(journal, j0);
+            forget_dropped_ids();
             if (rebuilt) {
                 en_.commit();
                 en_.recompute_all();
@@ -363,8 +388,8 @@ private:
     // Quadric of a forest node (sum over its leaves), memoised: a node's children never change.
     const Quadric& quadric(uint32_t v) {
         if (v < leaf_q_.size()) return leaf_q_[v];
-        if (node_q_.size() < pm_.node_count()) {
-            node_q_.resize(pm_.node_count());
+        if (node_q_ok_.size() < pm_.node_count()) {
+            if (node_q_.size() < pm_.node_count()) node_q_.resize(pm_.node_count());
             node_q_ok_.resize(pm_.node_count(), 0);
         }
         if (node_q_ok_[v]) return node_q_[v];

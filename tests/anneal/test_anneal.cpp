@@ -117,6 +117,24 @@ TEST(Anneal, SameSeedSameMeshDifferentSeedDifferentMesh) {
     EXPECT_FALSE(same_mesh(a, c));
 }
 
+// A rejected move's collapse node is forgotten (ProgressiveMesh::discard), so the forest grows with
+// the accepted moves, not with every try: before, each rejected move left a dead node (the cow at
+// 1 % held 210 MB more after 350,000 more moves). Growth here: at most 2 nodes per accepted move (its
+// collapse, and p's collapse made again when p cannot close under its own id; measured: 1.3-1.5,
+// the repairs' kept collapses included), where it was one per move.
+TEST(Anneal, RejectedMovesDoNotGrowTheForest) {
+    for (const SurfaceKind kind : {SurfaceKind::general, SurfaceKind::terrain}) {
+        ProgressiveMesh pm(kind == SurfaceKind::general ? cow() : blanca(), kind);
+        simplify_qem(pm, kind == SurfaceKind::general ? 58 : 140);
+        const size_t nodes = pm.node_count();
+        AnnealOptions o = raw(moves(4000), 5);
+        o.keep_best = true;  // with the returns to the best state, whose undone moves are forgotten too
+        const AnnealResult r = anneal(pm, o);
+        ASSERT_GT(r.moves - r.accepted, r.accepted) << "a run that rejects most of its moves";
+        EXPECT_LE(pm.node_count() - nodes, 2 * r.accepted) << r.moves << " moves, " << r.accepted << " accepted";
+    }
+}
+
 // With the defaults (best state kept, repair moves, the measurer's guard) a seed gives one result:
 // the repairs are scheduled by counted work, not by the clock, so a second run that is slowed down
 // (here by a progress callback that sleeps, called about once per second) must still match.

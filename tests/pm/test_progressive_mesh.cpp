@@ -935,3 +935,79 @@ TEST(ProgressiveMesh, RegionMeshHoldsEveryTriangleOverTheRegion) {
         EXPECT_TRUE(std::is_sorted(nodes.begin(), nodes.end()));
     }
 }
+
+// A search's rejected try (expand p, collapse an edge into q, expand q, close p) followed by
+// discard(q) leaves the forest as if q had never been made: the same node count and cut, the
+// children's parents restored (so every old node still closes and expands: the whole forest
+// expands back to the original), the next collapse under q's id, and, with a journal set, the
+// journal without q's two entries (undoing it restores the start).
+TEST(ProgressiveMesh, DiscardForgetsACollapseTakenBack) {
+    for (const SurfaceKind kind : {SurfaceKind::general, SurfaceKind::terrain}) {
+        SCOPED_TRACE(kind == SurfaceKind::terrain ? "terrain" : "general");
+        ProgressiveMesh pm(kind == SurfaceKind::terrain ? blanca(40) : read_mesh(TERRAIN_TEST_DATA "/cgal_cow.off"), kind);
+        const long chi0 = euler_characteristic(pm.original());
+        simplify_randomly(pm, pm.original().vertex_count() / 10, 3);
+        const auto start = current_set(pm);
+        std::vector<ProgressiveMesh::Change> journal;
+        pm.set_journal(&journal);
+        std::mt19937_64 rng(17);
+        std::vector<uint32_t> nb;
+        size_t discarded = 0, kept = 0;
+        for (int i = 0; i < 400; ++i) {
+            const uint32_t p = random_visible(pm, rng);
+            if (pm.is_leaf(p) || !pm.expand(p)) continue;
+            const uint32_t v = random_visible(pm, rng);
+            pm.neighbours(v, nb);
+            const uint32_t w = nb.empty() ? kNone : nb[rng() % nb.size()];
+            const uint32_t parent_v = pm.node(v).parent, parent_w = w == kNone ? kNone : pm.node(w).parent;
+            const uint32_t q = w == kNone ? kNone : pm.collapse(v, w);
+            if (q == kNone) {
+                ASSERT_TRUE(pm.recollapse(p));
+                continue;
+            }
+            if (i % 4 == 0) {  // kept: the move stands and q stays
+                ++kept;
+                continue;
+            }
+            const auto before_q = journal.size();
+            ASSERT_TRUE(pm.expand(q)) << pm.why_not_expand(q);
+            if (!pm.recollapse(p)) {  // q took one of p's children: close q again, the move stands
+                ASSERT_TRUE(pm.recollapse(q));
+                ++kept;
+                continue;
+            }
+            const auto nodes = pm.node_count(), entries = journal.size();
+            const auto cut = current_set(pm);
+            const bool shared = pm.node(q).child[0] == pm.node(p).child[0] || pm.node(q).child[0] == pm.node(p).child[1] ||
+                                pm.node(q).child[1] == pm.node(p).child[0] || pm.node(q).child[1] == pm.node(p).child[1];
+            EXPECT_FALSE(pm.discard(p)) << "p is no newest node";
+            if (!pm.discard(q)) {
+                EXPECT_TRUE(shared) << "refused with its children under it";
+                continue;
+            }
+            ++discarded;
+            EXPECT_EQ(pm.node_count(), nodes - 1);
+            EXPECT_EQ(journal.size(), entries - 2);
+            EXPECT_EQ(journal.size(), before_q);  // the entries of q's collapse and expansion went
+            EXPECT_EQ(current_set(pm), cut);
+            EXPECT_EQ(pm.node(v).parent, parent_v);  // q's children: their parents of before
+            EXPECT_EQ(pm.node(w).parent, parent_w);
+            EXPECT_FALSE(pm.discard(q)) << "twice";
+            ASSERT_EQ(check_current(pm, chi0), "");
+        }
+        EXPECT_GT(discarded, 100u);
+        EXPECT_GT(kept, 20u);
+        // The next collapse takes the freed id.
+        const size_t n0 = pm.node_count();
+        for (int k = 0; k < 1000; ++k)
+            if (try_random_collapse(pm, rng, nb)) break;
+        EXPECT_EQ(pm.node_count(), n0 + 1);
+        pm.set_journal(nullptr);
+        std::vector<ProgressiveMesh::Change> copy = journal;
+        ProgressiveMesh back = pm;
+        back.undo(copy, 0);
+        EXPECT_EQ(current_set(back), start);
+        ASSERT_EQ(expand_all(pm), 0u);
+        EXPECT_EQ(current_set(pm), canonical_set(pm.original().triangles));
+    }
+}
