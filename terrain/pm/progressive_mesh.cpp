@@ -787,6 +787,8 @@ void ProgressiveMesh::apply_collapse(uint32_t from, uint32_t to, uint32_t q) {
     if (created) {
         newest_ = q;
         newest_old_parents_ = {parent_[from], parent_[to]};
+    } else if (q == newest_) {
+        newest_ = kNone;  // closed again under its id: no longer a collapse just made (discard)
     }
     nodes_[from].parent = parent_[from] = q;
     nodes_[to].parent = parent_[to] = q;
@@ -795,7 +797,7 @@ void ProgressiveMesh::apply_collapse(uint32_t from, uint32_t to, uint32_t q) {
     set_visible(q, true);
     --carrying_count_;
     ++collapse_ops_;
-    if (journal_) journal(q, false);
+    if (journal_) journal(q, false, created);
 }
 
 void ProgressiveMesh::apply_expand(uint32_t p) {
@@ -834,14 +836,14 @@ void ProgressiveMesh::apply_expand(uint32_t p) {
 
 // scratch_ holds the corners of every triangle the operation left (the changed star); they span
 // the changed area, since the star's outline does not move.
-void ProgressiveMesh::journal(uint32_t node, bool expanded) {
+void ProgressiveMesh::journal(uint32_t node, bool expanded, bool created) {
     XYBox box{INFINITY, INFINITY, -INFINITY, -INFINITY};
     for (const ScratchTri& s : scratch_)
         for (uint32_t c : s.c) {
             const Vec3& p = npos_[c];
             box = {std::min(box.min_x, p.x), std::min(box.min_y, p.y), std::max(box.max_x, p.x), std::max(box.max_y, p.y)};
         }
-    journal_->push_back({node, expanded, box});
+    journal_->push_back({node, expanded, box, created});
 }
 
 void ProgressiveMesh::undo(std::vector<Change>& journal, size_t from) {
@@ -861,7 +863,7 @@ void ProgressiveMesh::undo(std::vector<Change>& journal, size_t from) {
                 throw CorruptForest("progressive mesh: cannot undo the collapse into node " + std::to_string(p));
             }
             apply_expand(p);
-            if (is_discardable(p)) drop_newest();  // its entry goes with this undo
+            if (journal[i].created && is_discardable(p)) drop_newest();  // its entry goes with this undo
         }
     }
     journal.resize(std::min(journal.size(), from));
@@ -928,7 +930,7 @@ bool ProgressiveMesh::discard(uint32_t q) {
         std::vector<Change>& j = *journal_;
         size_t at = j.size();
         for (size_t i = j.size(); i-- > 1 && i + 4 >= j.size();)
-            if (j[i].node == q && j[i].expanded && j[i - 1].node == q && !j[i - 1].expanded) {
+            if (j[i].node == q && j[i].expanded && j[i - 1].node == q && j[i - 1].created) {
                 at = i - 1;
                 break;
             }

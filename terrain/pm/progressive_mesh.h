@@ -155,7 +155,7 @@ public:
     // gets the id. A search that tries collapses and takes most back (the annealer) otherwise keeps
     // one dead node per try: on the cow, 350,000 more moves held 210 MB more. False, and nothing
     // changed, unless node is the newest node, invisible, its children visible under it, and (with
-    // a journal set) its collapse and expansion are among the journal's last four entries, one
+    // a journal set) its creation and expansion are among the journal's last four entries, one
     // right after the other; they are erased from it (together they change nothing).
     bool discard(uint32_t node);
 
@@ -198,6 +198,7 @@ public:
         uint32_t node;
         bool expanded;  // true: `node` was expanded; false: collapsed (created or re-collapsed)
         XYBox area;
+        bool created = false;  // a collapse that created `node`
     };
     void set_journal(std::vector<Change>* journal) { journal_ = journal; }
     std::vector<Change>* current_journal() const { return journal_; }  // null when none is set
@@ -206,7 +207,7 @@ public:
     // failure throws CorruptForest). A collapse that created a node is undone by expanding it:
     // the node stays in the forest, invisible, unless it is the newest node, which is then
     // forgotten as by discard() (a trial collapse undone at once leaves nothing behind; its id
-    // goes to the next collapse).
+    // goes to the next collapse). Undoing a recollapse keeps the node.
     void undo(std::vector<Change>& journal, size_t from);
 
     // --- persistence: versioned binary file (original vertices and triangles, forest, current cut).
@@ -315,7 +316,7 @@ private:
     std::array<uint32_t, 2> newest_old_parents_{kNone, kNone};
     size_t tx_attempts_ = 0;  // expansion attempts inside force_expand transactions, ever (refine's work bound)
     std::vector<Change>* journal_ = nullptr;  // not owned
-    void journal(uint32_t node, bool expanded);
+    void journal(uint32_t node, bool expanded, bool created = false);
     uint32_t next_stamp() const;
     void ensure_scratch(size_t n) const;
     void reserve_nodes(size_t n);

@@ -161,7 +161,8 @@ public:
         const bool forgotten = forget(q);
         if (try_close(resolve(mv.p)) != kNone) return true;
         if (forgotten ? pm_.collapse(mv.from, mv.to) != q : !pm_.recollapse(q))
-            throw std::logic_error("anneal: cannot redo a collapse: " + pm_.why_not_recollapse(q));
+            throw std::logic_error("anneal: cannot redo a collapse: " +
+                                   (forgotten ? pm_.why_not_collapse(mv.from, mv.to) : pm_.why_not_recollapse(q)));
         return false;
     }
     void accept() { en_.commit(); }

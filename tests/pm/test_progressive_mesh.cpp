@@ -1011,3 +1011,40 @@ TEST(ProgressiveMesh, DiscardForgetsACollapseTakenBack) {
         EXPECT_EQ(current_set(pm), canonical_set(pm.original().triangles));
     }
 }
+
+// Only a node's creation is forgotten: a node still the newest that was closed again under its id
+// (a recollapse, journaled as a collapse too) stays when that recollapse is undone or discarded,
+// so undoing the rest of the journal still finds it. (Once closed again it is kept for good: its
+// creation undone later leaves it dead, as before discard() existed.) A creation undone at once
+// goes.
+TEST(ProgressiveMesh, UndoAndDiscardForgetOnlyACreation) {
+    ProgressiveMesh pm(read_mesh(TERRAIN_TEST_DATA "/cgal_cow.off"), SurfaceKind::general);
+    std::mt19937_64 rng(3);
+    std::vector<uint32_t> nb;
+    const auto start = current_set(pm);
+    const size_t nodes = pm.node_count();
+    std::vector<ProgressiveMesh::Change> journal;
+    pm.set_journal(&journal);
+    while (!try_random_collapse(pm, rng, nb)) {
+    }
+    const uint32_t q = uint32_t(pm.node_count() - 1);
+    ASSERT_TRUE(pm.expand(q));
+    ASSERT_TRUE(pm.recollapse(q));
+    ASSERT_TRUE(pm.expand(q));
+    EXPECT_FALSE(pm.discard(q)) << "its last collapse is a recollapse";
+    ASSERT_TRUE(pm.recollapse(q));
+    pm.undo(journal, 1);  // back to right after the creation: q stays, visible
+    EXPECT_EQ(pm.node_count(), nodes + 1);
+    EXPECT_TRUE(pm.is_visible(q));
+    pm.undo(journal, 0);  // and the creation
+    EXPECT_EQ(pm.node_count(), nodes + 1);
+    EXPECT_FALSE(pm.is_visible(q));
+    EXPECT_EQ(current_set(pm), start);
+    while (!try_random_collapse(pm, rng, nb)) {
+    }
+    EXPECT_EQ(pm.node_count(), nodes + 2);
+    pm.undo(journal, 0);
+    EXPECT_EQ(pm.node_count(), nodes + 1);
+    EXPECT_EQ(current_set(pm), start);
+    pm.set_journal(nullptr);
+}
