@@ -127,7 +127,7 @@ TEST(Anneal, RejectedMovesDoNotGrowTheForest) {
         ProgressiveMesh pm(kind == SurfaceKind::general ? cow() : blanca(), kind);
         simplify_qem(pm, kind == SurfaceKind::general ? 58 : 140);
         const size_t nodes = pm.node_count();
-        AnnealOptions o = raw(moves(4000), 5);
+        AnnealOptions o = raw(4000, 5);  // the same count under the sanitizers: fewer moves are mostly hot ones
         o.keep_best = true;  // with the returns to the best state, whose undone moves are forgotten too
         const AnnealResult r = anneal(pm, o);
         ASSERT_GT(r.moves - r.accepted, r.accepted) << "a run that rejects most of its moves";
