@@ -49,6 +49,11 @@ double sq_dist(Vec3 p, Vec3 a, Vec3 b, Vec3 c) {
     return dot(q, q);
 }
 
+// A post is held by a triangle when its smallest xy barycentric coordinate there is at least this:
+// a post on an edge (grid posts along a long border edge) can read a hair below 0 in both
+// triangles. The from-scratch build and the update must use the same bound, or they disagree.
+constexpr double kHeld = -1e-9;
+
 void csr(size_t n, const std::vector<std::pair<uint32_t, uint32_t>>& pairs, std::vector<uint32_t>& start,
          std::vector<uint32_t>& items) {
     start.assign(n + 1, 0);
@@ -357,9 +362,7 @@ void SaEnergy::recompute_all() {
         }
         // Posts in increasing id order, each pushed to the front of its bucket.
         for (uint32_t l = 0; l < nv_; ++l) {
-            // A post on an edge (grid posts along a long border edge) can read a hair below 0 in
-            // both triangles: within 1e-9 of a barycentric unit it is held.
-            if (!(depth[l] >= -1e-9)) leaf_arg_[l] = outside_triangle(l);
+            if (!(depth[l] >= kHeld)) leaf_arg_[l] = outside_triangle(l);
             const uint32_t t = leaf_arg_[l];
             if (t == kNone) continue;
             next_[l] = head_[t];
@@ -570,12 +573,16 @@ void SaEnergy::set_next(uint32_t l, uint32_t n) {
 //    pick after a sliver next to it changes (no test of ours reaches one: grid posts stand a
 //    whole cell inside the border).
 uint32_t SaEnergy::outside_triangle(uint32_t leaf) {
-    const uint32_t rep = pm_.representative(leaf);
-    if (rep != kNone && pm_.node(rep).position_leaf == leaf && !pm_.star(rep).empty()) return pm_.star(rep)[0];
+    // the visible node standing at post l with at least one triangle, or kNone
+    auto vertex_at = [&](uint32_t l) {
+        const uint32_t v = pm_.representative(l);
+        return v != kNone && pm_.node(v).position_leaf == l && !pm_.star(v).empty() ? v : kNone;
+    };
+    if (const uint32_t v = vertex_at(leaf); v != kNone) return pm_.star(v)[0];
     uint32_t r = pm_.border_successor(leaf);
     for (size_t steps = 0; r != kNone && r != leaf && steps < nv_; ++steps, r = pm_.border_successor(r)) {
-        const uint32_t v = pm_.representative(r);
-        if (v == kNone || pm_.node(v).position_leaf != r || pm_.star(v).empty()) continue;
+        const uint32_t v = vertex_at(r);
+        if (v == kNone) continue;
         for (uint32_t t : pm_.star(v)) {
             const auto c = pm_.current_triangle(t);
             for (int i = 0; i < 3; ++i)
@@ -682,7 +689,7 @@ void SaEnergy::update_buckets() {
                 fill_geo(u, gu);
                 double inside = 0;
                 leaf_value(m.positions[l], gu, inside);
-                if (inside >= -1e-9) continue;  // still held where it is
+                if (inside >= kHeld) continue;  // still held where it is
                 unlink(u, l);
                 touched_.push_back(u);
                 set_leaf(l, leaf_d2_[l], kNone);
@@ -699,7 +706,7 @@ void SaEnergy::update_buckets() {
             if (inside > best_in) best_in = inside, best = cgeo_id_[i];
             if (inside >= 0) break;
         }
-        if (!(best_in >= -1e-9)) best = outside_triangle(l);
+        if (!(best_in >= kHeld)) best = outside_triangle(l);
         if (best == kNone) {  // no triangle at all (not in a valid TIN): as the from-scratch build
             set_leaf(l, 0, kNone);
             continue;
