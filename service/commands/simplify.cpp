@@ -172,7 +172,8 @@ static int run_simplify(const std::vector<std::string>& argv) {
                          {"final_energy", ar.final_energy},
                          {"anneal_seconds", ar.seconds},
                          {"setup_seconds", ar.setup_seconds},
-                         {"moves_per_second", ar.moves_per_second}};
+                         {"moves_per_second", ar.moves_per_second},
+                         {"distances_per_move", ar.distances_per_move}};
     }
     if (kind == SurfaceKind::terrain) {
         const VerticalError v = vertical_error(input, output);

@@ -699,6 +699,7 @@ AnnealResult anneal(ProgressiveMesh& pm, SaEnergy& energy, const AnnealOptions& 
     }
     r.final_temperature = temperature;
     r.seconds = seconds_since(t_start);
+    r.distances_per_move = r.moves ? double(energy.work() - work_start) / double(r.moves) : 0;
     if (o.keep_best) roll_back_to(best_len);
     energy.drop_checkpoint();
     if (o.guard_true_hausdorff) {

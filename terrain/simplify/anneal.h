@@ -113,6 +113,9 @@ struct AnnealResult {
     double best_seconds = 0;   // into the loop when the best state (the one kept) was met
     double watch_seconds = -1; // into the loop when the sample max first got <= watch_error (-1: never; 0: at the start)
     double moves_per_second = 0;
+    // The energy's distance evaluations in the loop (forward leaves and backward samples, repairs
+    // included) per move: the work that bounds moves_per_second, the same on every run of a seed.
+    double distances_per_move = 0;
 };
 
 // pm must be at the target size already (see simplify_random / simplify_qem / simplify_shortest_edge).

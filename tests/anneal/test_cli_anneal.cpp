@@ -58,6 +58,10 @@ TEST(CliAnneal, ReportsTrueHausdorffAndReproduces) {
     EXPECT_EQ(an["init"], "qem");
     EXPECT_LE(an["accepted"].get<int>(), 400);
     EXPECT_LE(an["final_hausdorff"].get<double>(), an["initial_hausdorff"].get<double>());
+    // Work per move counts distance evaluations, not time: the same on both runs. Every move revives
+    // at least one triangle, whose 12 backward samples (level 4 on a general mesh) are measured.
+    EXPECT_EQ(an["distances_per_move"], nlohmann::json::parse(rb.out)["anneal"]["distances_per_move"]);
+    EXPECT_GE(an["distances_per_move"].get<double>(), 12.0);
     // The reported final error is the measurer's on the written mesh (same sampling, same value).
     const Mesh cow = read_mesh(kCow), out = read_mesh(a);
     const double h = hausdorff(cow, out).hausdorff;
