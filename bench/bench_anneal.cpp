@@ -23,6 +23,7 @@
 #include "terrain/simplify/anneal.h"
 #include "terrain/simplify/qem.h"
 #include "terrain/simplify/sa_energy.h"
+#include "terrain/mesh/huge_pages.h"
 
 using namespace terrain;
 
@@ -92,6 +93,7 @@ SaRun run_sa(const Input& in, size_t target, const std::string& init, AnnealOpti
 }  // namespace
 
 int main(int argc, char** argv) {
+    terrain::use_huge_pages(argv);
     std::string meshes = "cow,bunny,terrain", ratios = "10,5,2,1", terrain_path = "/tmp/sa-bench/blanca513.ply", csv;
     size_t moves = 50000;
     uint64_t seed = 1;

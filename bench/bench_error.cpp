@@ -96,4 +96,3 @@ BENCHMARK(BM_SurfaceDistanceQueries)->Arg(1)->Arg(2)->Unit(benchmark::kMilliseco
 BENCHMARK(BM_VerticalErrorTerrain)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LocalFieldUpdate)->Unit(benchmark::kMillisecond);
 
-BENCHMARK_MAIN();

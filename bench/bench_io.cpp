@@ -30,4 +30,3 @@ BENCHMARK(BM_ReadSrtmHgt)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ReadHaystackLas)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ReadUrbanLas)->Unit(benchmark::kMillisecond);
 
-BENCHMARK_MAIN();

@@ -34,6 +34,7 @@
 #include "terrain/tiles/pyramid.h"
 #include "terrain/tiles/quantized_mesh.h"
 #include "terrain/tiles/terrain_model.h"
+#include "terrain/mesh/huge_pages.h"
 
 using namespace terrain;
 
@@ -391,6 +392,7 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    terrain::use_huge_pages(argv);
     try {
         return run(argc, argv);
     } catch (const std::exception& e) {

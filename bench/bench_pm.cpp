@@ -311,4 +311,3 @@ BENCHMARK(BM_TerrainConstruct)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
-BENCHMARK_MAIN();

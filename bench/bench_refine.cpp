@@ -103,4 +103,3 @@ BENCHMARK(BM_RefineOneSquareKilometre)
     ->Args({0, 0})->Args({1, 0})->Args({0, 10})->Args({1, 10})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 
-BENCHMARK_MAIN();

@@ -60,4 +60,3 @@ BENCHMARK(BM_ShortestEdgeBunny)->Arg(1000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_QemTerrain)->Arg(1786)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RandomTerrain)->Arg(1786)->Unit(benchmark::kMillisecond);
 
-BENCHMARK_MAIN();

@@ -79,4 +79,3 @@ static void BM_EncodeGzipGrid(benchmark::State& state) {
 }
 BENCHMARK(BM_EncodeGzipGrid);
 
-BENCHMARK_MAIN();

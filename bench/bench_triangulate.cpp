@@ -115,4 +115,3 @@ static void BM_TriangulateTrinidadLocalRule(benchmark::State& state) {
 }
 BENCHMARK(BM_TriangulateTrinidadLocalRule)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
 
-BENCHMARK_MAIN();

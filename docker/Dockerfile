@@ -15,6 +15,8 @@ RUN bash /tmp/install-deps.sh runtime && rm -rf /var/lib/apt/lists/* /tmp/instal
  && mkdir -p /data && chown terrain /data
 COPY --from=build /opt/terrain-lod /opt/terrain-lod
 USER terrain
+# The heap terrain-lod would give itself by re-executing (terrain/mesh/huge_pages.h), set up front.
+ENV GLIBC_TUNABLES=glibc.malloc.hugetlb=1
 VOLUME /data
 EXPOSE 8080
 HEALTHCHECK --interval=30s --timeout=3s --start-period=10s CMD curl -fsS http://127.0.0.1:8080/healthz || exit 1

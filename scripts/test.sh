@@ -8,6 +8,9 @@ cd "$(dirname "$0")/.."
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 if [ -f tests/lsan.supp ]; then export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/tests/lsan.supp}; fi
+# The heap terrain-lod gives itself (terrain/mesh/huge_pages.h), for every binary the tests start:
+# they then run as the image and the CLI do, and the CLI does not re-execute itself.
+export GLIBC_TUNABLES=${GLIBC_TUNABLES:-glibc.malloc.hugetlb=1}
 status=0
 for kind in release asan; do
   echo "== $kind: build"

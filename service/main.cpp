@@ -6,6 +6,7 @@
 
 #include "service/args.h"
 #include "service/commands/commands.h"
+#include "terrain/mesh/huge_pages.h"
 
 using terrain::cli::Command;
 
@@ -16,6 +17,7 @@ static void print_overview() {
 }
 
 int main(int argc, char** argv) {
+    terrain::use_huge_pages(argv);
     if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
         print_overview();
         return argc < 2 ? 2 : 0;

@@ -3,6 +3,8 @@
 // problem+json body, and an unchanged data dir), kill -9 + restart of the storage, a graceful
 // stop, and the whole user path on real sample data once the build pipeline is wired in.
 #include <gtest/gtest.h>
+#include <algorithm>
+#include <cstdlib>
 
 #include <functional>
 
@@ -237,6 +239,48 @@ TEST(ServeLifecycle, HealthReadinessMetricsAndGracefulStop) {
     const std::string log = harness::slurp(s.work / "server.log");
     EXPECT_NE(log.find("\"path\":\"/readyz\""), std::string::npos) << log;
     EXPECT_NE(log.find("\"route\":\"metrics\""), std::string::npos);
+}
+
+// The server's GLIBC_TUNABLES once it answers: what it re-executed itself with (same process id).
+// glibc may split the value at its colons in place (NULs in /proc/PID/environ): read back as colons.
+static std::string tunables_of(pid_t pid) {
+    const std::string env = std::string(1, '\0') + harness::slurp("/proc/" + std::to_string(pid) + "/environ");
+    const std::string key = std::string(1, '\0') + "GLIBC_TUNABLES=";
+    const size_t at = env.find(key);
+    if (at == std::string::npos) return "(unset)";
+    std::string value;
+    for (size_t i = at + key.size(); i < env.size(); ++i) {
+        if (env[i] == '\0' && (i + 1 >= env.size() || env.compare(i + 1, 5, "glibc") != 0)) break;
+        value += env[i] == '\0' ? ':' : env[i];
+    }
+    return value;
+}
+
+// terrain/mesh/huge_pages.h: started with no glibc tunables, the server runs with huge pages; a
+// caller's own setting of them is kept.
+TEST(ServeLifecycle, GivesItselfHugePagesUnlessTheCallerChose) {
+    const char* saved = std::getenv("GLIBC_TUNABLES");
+    const std::string before = saved ? saved : "";
+    struct Case {
+        const char* set;  // nullptr: unset
+        const char* expect;
+    };
+    for (const Case c : {Case{nullptr, "glibc.malloc.hugetlb=1"},
+                         Case{"glibc.malloc.arena_max=2", "glibc.malloc.arena_max=2:glibc.malloc.hugetlb=1"},
+                         Case{"glibc.malloc.hugetlb=0", "glibc.malloc.hugetlb=0"}}) {
+        if (c.set)
+            ::setenv("GLIBC_TUNABLES", c.set, 1);
+        else
+            ::unsetenv("GLIBC_TUNABLES");
+        Server s;
+        const bool up = s.start();
+        if (saved)
+            ::setenv("GLIBC_TUNABLES", before.c_str(), 1);
+        else
+            ::unsetenv("GLIBC_TUNABLES");
+        ASSERT_TRUE(up) << (c.set ? c.set : "unset");
+        EXPECT_EQ(tunables_of(s.pid), c.expect) << (c.set ? c.set : "unset");
+    }
 }
 
 // The user's whole path on real sample data; needs the build pipeline.
