@@ -1,7 +1,7 @@
 // Transparent huge pages for the process's heap. A progressive mesh, its quadrics and its error
 // fields are arrays of tens of MB read in no particular order, allocated fresh by every run; with
 // 4 KB pages a QEM run on the bunny takes about 4,400 page faults, and on this project's VMs a
-// fault costs several microseconds (docs/benchmarks.md: QEM 1.35 x faster, a tile build 1.27 x).
+// fault costs several microseconds (docs/benchmarks.md: QEM 1.35 x faster, tile builds 1.2-1.3 x).
 // glibc serves its heap from huge pages when the tunable glibc.malloc.hugetlb=1 is set, and it
 // reads its tunables only when a process starts.
 #pragma once
