@@ -17,7 +17,6 @@ static void print_overview() {
 }
 
 int main(int argc, char** argv) {
-    terrain::use_huge_pages(argv);
     if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
         print_overview();
         return argc < 2 ? 2 : 0;
@@ -31,6 +30,7 @@ int main(int argc, char** argv) {
                 std::printf("%s\n", c.usage);
                 return 0;
             }
+        if (c.large_heap) terrain::use_huge_pages(argv);
         try {
             return c.run(args);
         } catch (const terrain::cli::UsageError& e) {

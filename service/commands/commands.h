@@ -13,6 +13,9 @@ struct Command {
     const char* summary;
     const char* usage;  // full --help text
     int (*run)(const std::vector<std::string>& args);
+    // Runs with huge pages (terrain/mesh/huge_pages.h: a re-execution, about as long as a start of
+    // the binary): false for a command whose heap stays small, where that would double its time.
+    bool large_heap = true;
 };
 
 // All subcommands, in the order `terrain-lod --help` lists them.

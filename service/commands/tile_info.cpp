@@ -69,6 +69,6 @@ extern const Command tile_info_command = {
     "index_bits (16/32), min/max height, decoded_height_range of the vertices, center, bounding_sphere,\n"
     "horizon_occlusion_point (ellipsoid-scaled), edge vertex counts and the extensions present (metadata\n"
     "parsed). Exits 1 with a message naming the field and offset when the tile is truncated or corrupt.",
-    run_tile_info};
+    run_tile_info, /*large_heap=*/false};
 
 }  // namespace terrain::cli
