@@ -427,25 +427,48 @@ bool ProgressiveMesh::is_original_shape(uint32_t t, const std::array<uint32_t, 3
     return leaf_of(after[0]) == o[0] && leaf_of(after[1]) == o[1] && leaf_of(after[2]) == o[2];
 }
 
-// Edge-manifold and duplicate test around `centre` over the scratch triangles that contain it:
-// each directed edge centre->x and x->centre at most once, and the two triangles on an edge
-// centre-x must not share their third corner (that would be the same face twice). links =
-// (#neighbours - #triangles): 0 for a closed fan, 1 for one open fan, more for a split fan.
-// `fan` receives this check's stamp and its neighbour count; neighbours already stamped by the
-// check `prev` (0: none) are counted in fan.shared (a split's two fans: their union is the old
-// one-ring).
-const char* ProgressiveMesh::check_fan(uint32_t centre, int& links, FanCount* fan, uint32_t prev) const {
-    const uint32_t s = next_stamp();
-    int nverts = 0, ntris = 0, shared = 0;
+// Edge-manifold and duplicate test around `centre` over the scratch triangles `tris` (indices
+// into scratch_, each holding centre): each directed edge centre->x and x->centre at most once,
+// and the two triangles on an edge centre-x must not share their third corner (that would be the
+// same face twice). links = (#neighbours - #triangles): 0 for a closed fan, 1 for one open fan,
+// more for a split fan. `fan` receives the table of this fan's neighbours and their count;
+// neighbours also in the fan `prev` (null: none) are counted in fan.shared (a split's two fans:
+// their union is the old one-ring).
+// Two choices keep this cheap. The caller lists the fan's triangles, so no scan over the others
+// mispredicts a branch on each (a split's children own every other star triangle, unpredictably).
+// The neighbours go to a small open-addressing table in fan_slots_, not to per-node marks: a fan
+// has a handful of neighbours and its table stays in L1, where the marks of ns_ (one entry per
+// node) miss the cache on nearly every neighbour of an expansion.
+const char* ProgressiveMesh::check_fan(uint32_t centre, std::span<const uint32_t> tris, int& links, FanCount* fan,
+                                       const FanCount* prev) const {
+    uint32_t bits = 4;  // at least four slots per triangle: each gives at most two neighbours
+    while ((1u << bits) < 4 * tris.size()) ++bits;
+    const uint32_t base = prev ? prev->base + (1u << prev->bits) : 0;
+    if (fan_slots_.size() < base + (1u << bits)) fan_slots_.resize(base + (1u << bits));
+    FanSlot* tab = fan_slots_.data() + base;
+    std::fill_n(tab, 1u << bits, FanSlot{});
+    const uint32_t mask = (1u << bits) - 1;
+    int nverts = 0, shared = 0;
+    const int ntris = int(tris.size());
+    // the slot of x, claimed (and counted) on first sight
+    auto slot = [&](uint32_t x) -> FanSlot& {
+        for (uint32_t h = fan_hash(x, bits);; h = (h + 1) & mask) {
+            if (tab[h].v == x) return tab[h];
+            if (tab[h].v == kNone) {
+                ++nverts;
+                shared += prev && fan_holds(*prev, x);
+                tab[h].v = x;
+                return tab[h];
+            }
+        }
+    };
     const char* why = nullptr;
-    for (const ScratchTri& st : scratch_) {
-        const int i = corner_index(st.c, centre);
-        if (i < 0) continue;
-        ++ntris;
+    for (uint32_t k : tris) {
+        const ScratchTri& st = scratch_[k];
+        const int i = (st.c[1] == centre) + 2 * (st.c[2] == centre);  // without a branch: centre is a corner
         const uint32_t x = st.c[(i + 1) % 3], y = st.c[(i + 2) % 3];
-        NodeScratch &nx = ns_[x], &ny = ns_[y];
-        if (nx.mark_f != s) shared += prev && nx.mark_f == prev, nx.mark_f = s, nx.out3 = nx.in3 = kNone, ++nverts;
-        if (ny.mark_f != s) shared += prev && ny.mark_f == prev, ny.mark_f = s, ny.out3 = ny.in3 = kNone, ++nverts;
+        FanSlot& nx = slot(x);
+        FanSlot& ny = slot(y);
         if (nx.out3 != kNone || ny.in3 != kNone) why = "non-manifold edge";
         // the triangle across edge centre-x (x->centre) must not have y as third corner, nor the
         // one across centre-y (centre->y) x: that would be the same face twice
@@ -455,8 +478,17 @@ const char* ProgressiveMesh::check_fan(uint32_t centre, int& links, FanCount* fa
         if (why) break;
     }
     links = nverts - ntris;
-    if (fan) *fan = {s, nverts, shared};
+    if (fan) *fan = {base, bits, nverts, shared};
     return why;
+}
+
+bool ProgressiveMesh::fan_holds(const FanCount& fan, uint32_t x) const {
+    const FanSlot* tab = fan_slots_.data() + fan.base;
+    const uint32_t mask = (1u << fan.bits) - 1;
+    for (uint32_t h = fan_hash(x, fan.bits);; h = (h + 1) & mask) {
+        if (tab[h].v == x) return true;
+        if (tab[h].v == kNone) return false;
+    }
 }
 
 const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t reuse, bool geometry, bool border_rule) const {
@@ -578,7 +610,9 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
     }
     scratch_.resize(ns);
     int links = 0;
-    why = check_fan(q, links);
+    fan_tris_.resize(ns);
+    for (uint32_t k = 0; k < ns; ++k) fan_tris_[k] = k;
+    why = check_fan(q, fan_tris_, links);
     if (!why && links > 1) why = "non-manifold vertex";
     if (!why && geometry)
         for (const ScratchTri& s : scratch_)
@@ -601,9 +635,21 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
     if (p >= nodes_.size()) return "no such node";
     if (!visible_[p]) return "not visible";
     if (is_leaf(p)) return "leaf";
+    // A split reads a few dozen scattered cache lines (the star's triangles, their original
+    // corners, the children's nodes and positions); asking for the independent ones up front lets
+    // their misses overlap instead of queueing behind each loop's dependent loads.
+    for (uint32_t t : star(p)) {
+        __builtin_prefetch(&cur_[t]);
+        __builtin_prefetch(&orig_.triangles[t]);
+    }
+    for (uint32_t sd : nodes_[p].side)
+        if (sd != kNone) __builtin_prefetch(&orig_.triangles[sd]);
     const uint32_t a = nodes_[p].child[0], b = nodes_[p].child[1];
+    __builtin_prefetch(&nodes_[a].leaf_box);
+    __builtin_prefetch(&nodes_[b].leaf_box);
+    __builtin_prefetch(&npos_[a]);
+    __builtin_prefetch(&npos_[b]);
     if (parent_[a] != p || parent_[b] != p) return "children belong to another node";
-    ensure_scratch(nodes_.size() + 1);
     q_id_ = kNone;
     scratch_.clear();
     auto add_blockers = [&](const std::array<uint32_t, 3>& c) {
@@ -622,8 +668,18 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
     const XYBox& box_a = nodes_[a].leaf_box;
     const XYBox& box_b = nodes_[b].leaf_box;
     const auto holds = [](const XYBox& x, Vec3 v) { return v.x >= x.min_x && v.x <= x.max_x && v.y >= x.min_y && v.y <= x.max_y; };
-    for (uint32_t t : star(p)) {
-        ScratchTri s{t, cur_[t], 0};
+    const auto sp = star(p);
+    const size_t nmax = sp.size() + 2;
+    scratch_.resize(nmax);  // written in place: push_back does not inline here
+    size_t ns = 0;
+    uint32_t to_a = 0;  // star triangles whose corner p goes to a
+    // the children's fans for check_fan: a's triangles from fan_tris_[0], b's from fan_tris_[nmax]
+    if (fan_tris_.size() < 2 * nmax) fan_tris_.resize(2 * nmax);
+    uint32_t* fan_a = fan_tris_.data();
+    uint32_t* fan_b = fan_a + nmax;
+    for (uint32_t t : sp) {
+        ScratchTri& s = scratch_[ns++];
+        s = {t, cur_[t], 0};
         const int i = corner_index(s.c, p);
         const uint32_t leaf = orig_.triangles[t][i];
         uint32_t c = parent_[leaf] == p ? leaf : kNone;
@@ -635,9 +691,11 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
         if (c != a && c != b) return "broken collapse tree";
         s.c[i] = c;
         s.kind = c == a ? kind_a : kind_b;
-        scratch_.push_back(s);
+        const bool in_b = c == b;
+        (in_b ? fan_b : fan_a)[in_b ? ns - 1 - to_a : to_a] = uint32_t(ns - 1);
+        to_a += !in_b;
     }
-    const size_t nstar = scratch_.size();
+    const size_t nstar = ns;
     // the side triangles revive, their third corner traced up to the cut (paper III.B, case (1))
     uint32_t rel[2] = {kNone, kNone};
     // General meshes: the normal each side triangle died with (see relevant()), when recorded and
@@ -650,7 +708,8 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
         const uint32_t sd = nodes_[p].side[j];
         if (sd == kNone) continue;
         if (alive_[sd]) return "side triangle already alive";
-        ScratchTri s{sd, {}, 2};
+        ScratchTri& s = scratch_[ns++];
+        s = {sd, {}, 2};
         int na = 0, nb = 0;
         uint32_t r = kNone;
         for (int i = 0; i < 3; ++i) {
@@ -670,8 +729,11 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
             recorded[nside] = true;
         }
         rel[nside++] = r;
-        scratch_.push_back(s);
+        fan_a[to_a + nside - 1] = fan_b[nstar - to_a + nside - 1] = uint32_t(ns - 1);
     }
+    scratch_.resize(ns);
+    // each star triangle holds one child, each side triangle both (apply_expand sizes their stars)
+    split_size_ = {to_a + nside, uint32_t(nstar) - to_a + nside};
     if (nside == 0) return "no side triangle";
     if (nside == 2 && rel[0] == rel[1]) {
         if (blockers && !is_leaf(rel[0])) blockers->push_back(rel[0]);
@@ -697,9 +759,9 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
     if (why) return why;
     int la = 0, lb = 0;
     FanCount fa, fb;
-    if (stamp_ >= UINT32_MAX - 1) stamp_ = UINT32_MAX;  // both fans' stamps after one wrap-around
-    why = check_fan(a, la, &fa, 0);
-    if (!why) why = check_fan(b, lb, &fb, fa.stamp);
+    const std::span<const uint32_t> tris_a(fan_tris_.data(), to_a + nside), tris_b(fan_tris_.data() + nmax, nstar - to_a + nside);
+    why = check_fan(a, tris_a, la, &fa, nullptr);
+    if (!why) why = check_fan(b, tris_b, lb, &fb, &fa);
     if (!why) {
         // links of p before = #neighbours - #triangles. Its neighbours are the two fans' union
         // without a and b (each in the other's fan) and without a relevant vertex that is no corner
@@ -802,11 +864,7 @@ void ProgressiveMesh::apply_collapse(uint32_t from, uint32_t to, uint32_t q) {
 
 void ProgressiveMesh::apply_expand(uint32_t p) {
     const uint32_t a = nodes_[p].child[0], b = nodes_[p].child[1];
-    uint32_t na = 0, nb = 0;
-    for (const ScratchTri& s : scratch_) {
-        na += corner_index(s.c, a) >= 0;
-        nb += corner_index(s.c, b) >= 0;
-    }
+    const auto [na, nb] = split_size_;
     const uint32_t capa = 4u << size_class(na), capb = 4u << size_class(nb);
     const uint32_t offa = pool_alloc(capa), offb = pool_alloc(capb);
     star_set(p, 0, 0, 0);

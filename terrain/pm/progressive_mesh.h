@@ -237,10 +237,16 @@ private:
     const char* check_collapse(uint32_t from, uint32_t to, uint32_t reuse, bool geometry, bool border_rule) const;
     const char* check_expand(uint32_t p, std::vector<uint32_t>* blockers, bool geometry) const;
     struct FanCount {
-        uint32_t stamp;
+        uint32_t base, bits;  // its table: fan_slots_[base, base + 2^bits)
         int verts, shared;
     };
-    const char* check_fan(uint32_t centre, int& links, FanCount* fan = nullptr, uint32_t prev = 0) const;
+    struct FanSlot {
+        uint32_t v = kNone, out3 = kNone, in3 = kNone;  // a neighbour; third corners on edges centre->v, v->centre
+    };
+    const char* check_fan(uint32_t centre, std::span<const uint32_t> tris, int& links, FanCount* fan = nullptr,
+                          const FanCount* prev = nullptr) const;
+    bool fan_holds(const FanCount& fan, uint32_t x) const;
+    static uint32_t fan_hash(uint32_t x, uint32_t bits) { return (x * 0x9E3779B1u) >> (32 - bits); }
     bool triangle_ok(uint32_t t, const std::array<uint32_t, 3>& after, const std::array<uint32_t, 3>* before) const;
     bool normal_ok(uint32_t t, const std::array<uint32_t, 3>& after, Vec3 reference) const;
     bool is_original_shape(uint32_t t, const std::array<uint32_t, 3>& after) const;  // its corners carry t's
@@ -301,14 +307,17 @@ private:
     // scratch, reused by every operation (mutable: the checks are const and fill it)
     mutable std::vector<ScratchTri> scratch_;
     struct NodeScratch {  // per node, one cache line for all the marks a check touches
-        uint32_t mark_a = 0, mark_b = 0, mark_f = 0, out3 = kNone, in3 = kNone;
+        uint32_t mark_a = 0, mark_b = 0, mark_f = 0;
         uint8_t cnt_a = 0, cnt_b = 0;
     };
     mutable std::vector<NodeScratch> ns_;
     mutable std::vector<uint32_t> tmp_, tmp2_;
+    mutable std::vector<FanSlot> fan_slots_;  // check_fan's tables
+    mutable std::vector<uint32_t> fan_tris_;  // the fans' triangles (indices into scratch_) for check_fan
     mutable uint32_t stamp_ = 0;
     mutable uint32_t q_id_ = kNone, q_leaf_ = kNone;  // the not-yet-created collapse node during a check
     mutable std::array<uint32_t, 2> e_tris_{kNone, kNone}, e_third_{kNone, kNone};
+    mutable std::array<uint32_t, 2> split_size_{0, 0};  // star sizes of the children after the split under check
     size_t expand_ops_ = 0, collapse_ops_ = 0;
     // the newest node (kNone: none since the last renumbering) and its children's parents before
     // it, which discard() restores
