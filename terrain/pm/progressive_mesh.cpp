@@ -498,6 +498,9 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
     if (!visible_[from] || !visible_[to]) return "not visible";
     const auto sf = star(from), st = star(to);
     if (sf.empty() || st.empty()) return "isolated vertex";
+    // the two stars' corners are scattered; their misses overlap when asked for together (as in check_expand)
+    for (uint32_t t : sf) __builtin_prefetch(&cur_[t]);
+    for (uint32_t t : st) __builtin_prefetch(&cur_[t]);
     ensure_scratch(nn + 1);
     // one-ring of `from` with the number of triangles on each edge from-x
     const uint32_t sa = next_stamp();

@@ -147,6 +147,7 @@ private:
     // Its own ring buffer: after_collapse calls it while walking ring_.
     void evaluate(uint32_t v) {
         pm_.neighbours(v, ring2_);
+        for (uint32_t n : ring2_) cost_.prefetch(n);
         Entry best{0, kNone, kNone};
         for (uint32_t n : ring2_)
             if (blocked_[v].empty() || !is_blocked(v, n)) offer(best, entry(v, n));
@@ -195,6 +196,7 @@ private:
     // changed), which needs its whole one-ring again.
     void after_collapse(uint32_t node) {
         pm_.neighbours(node, ring_);
+        for (uint32_t n : ring_) cost_.prefetch(n);
         inward_.resize(ring_.size());
         Entry best{0, kNone, kNone};
         for (size_t i = 0; i < ring_.size(); ++i) {

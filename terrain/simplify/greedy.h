@@ -42,6 +42,9 @@ struct CollapseCost {
         ba = cost(pm, b, a);
     }
     virtual void collapsed(const ProgressiveMesh& pm, uint32_t node, uint32_t from, uint32_t to) = 0;
+    // A hint: costs of edges at `node` are asked for next, among several nodes' (a model whose
+    // per-node data misses the cache fetches it now, so the misses overlap).
+    virtual void prefetch(uint32_t /*node*/) const {}
 };
 
 // The shared driver: collapses the cheapest legal directed edge until pm.face_count() == target_faces

@@ -116,6 +116,11 @@ struct QuadricCost : CollapseCost {
         e = std::max(0.0, e);
         return options.normalise && sum.weight > 0 ? e / sum.weight : e;
     }
+    void prefetch(uint32_t node) const override {
+        const char* at = reinterpret_cast<const char*>(&q[node]);
+        __builtin_prefetch(at);
+        __builtin_prefetch(at + sizeof(Quadric) - 1);  // 88 bytes: usually two cache lines
+    }
     void collapsed(const ProgressiveMesh&, uint32_t node, uint32_t from, uint32_t to) override {
         if (q.size() <= node) q.resize(node + 1);
         q[node] = q[from];
