@@ -699,6 +699,15 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
         to_a += !in_b;
     }
     const size_t nstar = ns;
+    // A split that turns one of p's own triangles is refused before the side triangles' climbs:
+    // in random order nine refusals in ten are such flips (bunny at 1 %). Gathering blockers
+    // needs every reason, in the order below.
+    const bool star_tested = geometry && !blockers;
+    if (star_tested)
+        for (size_t k = 0; k < nstar; ++k) {
+            const ScratchTri& s = scratch_[k];
+            if (s.kind == 0 && !triangle_ok(s.t, s.c, &cur_[s.t])) return "flips triangle";
+        }
     // the side triangles revive, their third corner traced up to the cut (paper III.B, case (1))
     uint32_t rel[2] = {kNone, kNone};
     // General meshes: the normal each side triangle died with (see relevant()), when recorded and
@@ -744,8 +753,8 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
     }
     const char* why = nullptr;
     int side_seen = 0;
-    for (const ScratchTri& s : scratch_) {
-        if (!geometry) break;
+    for (size_t k = star_tested ? nstar : 0; k < scratch_.size() && geometry; ++k) {
+        const ScratchTri& s = scratch_[k];
         // A revived side triangle must face the way it did when it died, as a changed triangle must
         // face the way it does now: in exact reverse order every split is then legal again.
         if (s.kind == 1) continue;
