@@ -1,6 +1,7 @@
 // Benchmarks of the collapse-tree progressive mesh (terrain/pm):
 //  - collapses and expansions per second on the Stanford bunny, simplified to 1% by shortest-edge
-//    flavoured random collapses, expanded back in reverse order and in random order;
+//    flavoured random collapses, expanded back in reverse order and in random order (a refused
+//    split force-expanded at once, as refine() does);
 //  - selective refinement: refine(box, 0) of a box holding the same number of original vertices on
 //    two terrain TINs about 10x apart in size (blanca.asc 300x300, and its bilinear 3x upsampling,
 //    898x898), each first simplified to 1%. The cost should follow the box, not the mesh.
@@ -110,7 +111,7 @@ BENCHMARK(BM_BunnyExpandReverse)->Unit(benchmark::kMillisecond);
 
 void BM_BunnyExpandRandomOrder(benchmark::State& state) {
     const BunnyState& b = bunny();
-    size_t ops = 0, forced = 0;
+    size_t ops = 0, forced = 0, not_restored = 0;
     std::mt19937_64 rng(5);
     std::vector<uint32_t> todo;
     std::optional<ProgressiveMesh> copy;
@@ -118,41 +119,37 @@ void BM_BunnyExpandRandomOrder(benchmark::State& state) {
         state.PauseTiming();
         copy.emplace(*b.coarse);
         ProgressiveMesh& pm = *copy;
+        const size_t visible_before = pm.visible_nodes().size();
         state.ResumeTiming();
-        // random visible collapse points; a refused one is retried later (or force-expanded once the
-        // queue only holds refused ones)
-        todo.clear();
-        for (uint32_t v : pm.visible_nodes())
-            if (!pm.is_leaf(v)) todo.push_back(v);
-        size_t refused_in_row = 0;
-        for (int round = 0; round < 100 && !todo.empty(); ++round) {
-        while (!todo.empty()) {
-            const size_t i = rng() % todo.size();
-            const uint32_t p = todo[i];
-            if (!pm.is_visible(p)) {
+        // Random visible collapse points, each expanded, or force-expanded (its blocking neighbours
+        // first, as refine() does) when refused, until every tree is open; the collapse points a
+        // force_expand opened on the way are picked up by the next round. Items: expansions, those
+        // inside force_expand included (each adds one visible node).
+        for (int round = 0; round < 100; ++round) {
+            todo.clear();
+            for (uint32_t v : pm.visible_nodes())
+                if (!pm.is_leaf(v)) todo.push_back(v);
+            if (todo.empty()) break;
+            while (!todo.empty()) {
+                const size_t i = rng() % todo.size();
+                const uint32_t p = todo[i];
                 todo[i] = todo.back(), todo.pop_back();
-                continue;
+                if (!pm.is_visible(p)) continue;  // opened by a force_expand
+                if (!pm.expand(p)) {
+                    ++forced;
+                    if (!pm.force_expand(p)) continue;
+                }
+                for (uint32_t c : pm.node(p).child)
+                    if (!pm.is_leaf(c) && pm.is_visible(c)) todo.push_back(c);
             }
-            const bool ok = refused_in_row > 4 * todo.size() ? pm.force_expand(p) : pm.expand(p);
-            if (!ok) {
-                ++refused_in_row;
-                continue;
-            }
-            ++ops;
-            refused_in_row = 0;
-            todo[i] = todo.back(), todo.pop_back();
-            for (uint32_t c : pm.node(p).child)
-                if (!pm.is_leaf(c) && pm.is_visible(c)) todo.push_back(c);
         }
-        // force_expand may have opened collapse points that are not in the queue
-        for (uint32_t v : pm.visible_nodes())
-            if (!pm.is_leaf(v)) todo.push_back(v);
-        }
-        if (pm.face_count() != pm.original().face_count()) forced++;
+        ops += pm.visible_nodes().size() - visible_before;
+        not_restored += pm.face_count() != pm.original().face_count();
         benchmark::DoNotOptimize(pm.face_count());
     }
     state.SetItemsProcessed(int64_t(ops));
-    state.counters["not_restored"] = double(forced);
+    state.counters["forced_per_run"] = double(forced) / double(state.iterations());
+    state.counters["not_restored"] = double(not_restored);
 }
 BENCHMARK(BM_BunnyExpandRandomOrder)->Unit(benchmark::kMillisecond);
 
