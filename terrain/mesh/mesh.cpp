@@ -117,17 +117,27 @@ size_t count_non_ccw_xy(const Mesh& mesh) {
     return bad;
 }
 
+// Each vertex's outgoing edges in flat offset + data arrays (a counting sort by start vertex);
+// a -> b is a border edge when b's few outgoing edges do not include b -> a. Linear, where one
+// sort of every half-edge and a binary search per edge took a tenth of a terrain's preparation.
 std::vector<uint32_t> border_successors(const Mesh& mesh) {
-    std::vector<uint64_t> edges;
-    edges.reserve(mesh.triangles.size() * 3);
+    const size_t n = mesh.positions.size();
+    std::vector<uint32_t> off(n + 1, 0);
     for (const Triangle& t : mesh.triangles)
-        for (int k = 0; k < 3; ++k) edges.push_back(uint64_t(t[k]) << 32 | t[(k + 1) % 3]);
-    std::sort(edges.begin(), edges.end());
-    std::vector<uint32_t> next(mesh.positions.size(), UINT32_MAX);
-    for (const uint64_t e : edges) {
-        const uint32_t a = uint32_t(e >> 32), b = uint32_t(e);
-        if (!std::binary_search(edges.begin(), edges.end(), uint64_t(b) << 32 | a)) next[a] = b;
-    }
+        for (uint32_t v : t) ++off[v + 1];
+    for (size_t v = 0; v < n; ++v) off[v + 1] += off[v];
+    std::vector<uint32_t> out(off[n]);
+    std::vector<uint32_t> fill(off.begin(), off.end() - 1);
+    for (const Triangle& t : mesh.triangles)
+        for (int k = 0; k < 3; ++k) out[fill[t[k]]++] = t[(k + 1) % 3];
+    std::vector<uint32_t> next(n, UINT32_MAX);
+    for (uint32_t a = 0; a < n; ++a)
+        for (uint32_t i = off[a]; i < off[a + 1]; ++i) {
+            const uint32_t b = out[i];
+            const bool twin = std::find(out.begin() + off[b], out.begin() + off[b + 1], a) != out.begin() + off[b + 1];
+            // several border edges from one vertex (a pinched border): the highest end, as before
+            if (!twin && (next[a] == UINT32_MAX || b > next[a])) next[a] = b;
+        }
     return next;
 }
 

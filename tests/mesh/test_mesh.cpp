@@ -103,3 +103,51 @@ TEST(Mesh, ValidateNamesTheFirstProblemAsAnInOrderScanWould) {
     EXPECT_EQ(validate_manifold(cow), "");
     EXPECT_EQ(kinds.size(), 4u) << "the defects should reach every kind of message";
 }
+
+// border_successors against its definition (a directed edge whose reverse no triangle holds; the
+// highest head where a pinched vertex has several), on the closed bunny and on grids with random
+// triangles dropped: holes, pinched vertices and split borders.
+static std::vector<uint32_t> border_successors_by_definition(const Mesh& m) {
+    std::set<std::pair<uint32_t, uint32_t>> edges;
+    for (const Triangle& t : m.triangles)
+        for (int k = 0; k < 3; ++k) edges.insert({t[k], t[(k + 1) % 3]});
+    std::vector<uint32_t> next(m.positions.size(), UINT32_MAX);
+    for (const auto& [a, b] : edges)
+        if (!edges.count({b, a}) && (next[a] == UINT32_MAX || b > next[a])) next[a] = b;
+    return next;
+}
+
+TEST(Mesh, BorderSuccessorsFollowTheHalfEdgesWithoutTwin) {
+    const Mesh bunny = read_mesh(TERRAIN_TEST_DATA "/bunny.off");  // closed: no border at all
+    const std::vector<uint32_t> none = border_successors(bunny);
+    EXPECT_EQ(none, border_successors_by_definition(bunny));
+    EXPECT_EQ(std::count(none.begin(), none.end(), UINT32_MAX), long(bunny.vertex_count()));
+
+    std::mt19937 rng(11);
+    for (int round = 0; round < 20; ++round) {
+        const int n = 12;
+        Mesh grid;
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i) grid.positions.push_back({double(i), double(j), 0});
+        for (int j = 0; j + 1 < n; ++j)
+            for (int i = 0; i + 1 < n; ++i) {
+                const uint32_t a = j * n + i, b = a + 1, c = a + n, d = c + 1;
+                std::array<Triangle, 2> two = rng() % 2 ? std::array<Triangle, 2>{{{a, b, d}, {a, d, c}}}
+                                                        : std::array<Triangle, 2>{{{a, b, c}, {b, d, c}}};
+                for (const Triangle& t : two)
+                    if (rng() % 100 >= 15) grid.triangles.push_back(t);
+            }
+        const std::vector<uint32_t> got = border_successors(grid);
+        const std::vector<uint32_t> want = border_successors_by_definition(grid);
+        ASSERT_EQ(got, want) << "round " << round;
+        // the dropped triangles leave pinched vertices: several border edges leave one vertex
+        std::map<uint32_t, int> out;
+        std::set<std::pair<uint32_t, uint32_t>> edges;
+        for (const Triangle& t : grid.triangles)
+            for (int k = 0; k < 3; ++k) edges.insert({t[k], t[(k + 1) % 3]});
+        for (const auto& [a, b] : edges) out[a] += !edges.count({b, a});
+        if (round == 0) {
+            EXPECT_GT(std::count_if(out.begin(), out.end(), [](const auto& e) { return e.second > 1; }), 0);
+        }
+    }
+}
