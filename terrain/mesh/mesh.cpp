@@ -30,11 +30,41 @@ Vec3 face_normal(const Mesh& mesh, const Triangle& t) {
 
 static uint64_t edge_key(uint32_t a, uint32_t b) { return (uint64_t(a) << 32) | b; }
 
-// Sorting instead of hashing: flat arrays of 64-bit keys, sorted, instead of hash sets of strings
-// (every build validates its TIN; with this, building the progressive mesh of a 1.6 M-triangle TIN
-// went from 5.4 s to 1.2 s). The message is the one an in-order scan stops at: the first triangle with a problem, and
-// within it an index or repeat problem first, then a duplicate face, then its first repeated
-// directed edge (the second occurrence of a key is where such a scan would stop).
+// Keys in buckets by vertex instead of one global sort (every build validates its TIN; hash sets
+// of strings first took 5.4 s on a 1.6 M-triangle TIN, and one sort of all the 64-bit keys was
+// still over half of building its progressive mesh): a counting sort puts each vertex's keys in
+// flat offset + data arrays, and each bucket, a handful of keys, is sorted alone. The message is the one an in-order scan stops at: the first triangle
+// with a problem, and within it an index or repeat problem first, then a duplicate face, then its
+// first repeated directed edge (the second occurrence of a key is where such a scan would stop).
+namespace {
+struct Key {
+    uint64_t rest;  // a directed edge's head, or a face's two larger vertices
+    uint32_t at;    // triangle * 3 + edge
+    bool operator<(const Key& o) const { return rest != o.rest ? rest < o.rest : at < o.at; }
+};
+// The earliest second occurrence of any key, as triangle * 3 + edge (SIZE_MAX: none). emit(f)
+// calls f(bucket vertex, key) for every key in scan order; it runs twice (count, then place), so
+// no array of all the keys exists beside the bucketed one.
+template <class Emit>
+size_t first_repeat(size_t n, Emit emit) {
+    std::vector<uint32_t> off(n + 1, 0);
+    emit([&](uint32_t v, const Key&) { ++off[v + 1]; });
+    for (size_t v = 0; v < n; ++v) off[v + 1] += off[v];
+    std::vector<Key> sorted(off[n]);
+    std::vector<uint32_t> fill(off.begin(), off.end() - 1);
+    emit([&](uint32_t v, const Key& k) { sorted[fill[v]++] = k; });
+    size_t best = SIZE_MAX;
+    for (size_t v = 0; v < n; ++v) {
+        const auto first = sorted.begin() + off[v], last = sorted.begin() + off[v + 1];
+        if (last - first < 2) continue;
+        std::sort(first, last);
+        for (auto i = first + 1; i != last; ++i)
+            if (i->rest == (i - 1)->rest && (i - 1 == first || (i - 2)->rest != i->rest)) best = std::min<size_t>(best, i->at);
+    }
+    return best;
+}
+}  // namespace
+
 std::string validate_manifold(const Mesh& mesh) {
     const size_t n = mesh.positions.size(), nt = mesh.triangles.size();
     if (nt > UINT32_MAX / 3) return "more than " + std::to_string(UINT32_MAX / 3) + " triangles";
@@ -44,38 +74,20 @@ std::string validate_manifold(const Mesh& mesh) {
         if (t[0] >= n || t[1] >= n || t[2] >= n || t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) first_bad = f;
     }
     // Keys of the triangles before first_bad only: a scan never gets past it.
-    struct Key {
-        uint64_t hi;  // directed edge (a, b), or a face's two smallest vertices
-        uint32_t lo;  // a face's largest vertex (0 for edges)
-        uint32_t at;  // triangle * 3 + edge
-        bool operator<(const Key& o) const { return hi != o.hi ? hi < o.hi : lo != o.lo ? lo < o.lo : at < o.at; }
-    };
-    // The earliest second occurrence of any key, as triangle * 3 + edge (SIZE_MAX: none).
-    auto first_repeat = [](std::vector<Key>& keys) {
-        std::sort(keys.begin(), keys.end());
-        size_t best = SIZE_MAX;
-        auto same = [&](size_t i, size_t j) { return keys[i].hi == keys[j].hi && keys[i].lo == keys[j].lo; };
-        for (size_t i = 1; i < keys.size(); ++i)
-            if (same(i, i - 1) && (i < 2 || !same(i, i - 2))) best = std::min<size_t>(best, keys[i].at);
-        return best;
-    };
-    std::vector<Key> keys;
-    keys.reserve(first_bad);
-    for (size_t f = 0; f < first_bad; ++f) {
-        Triangle s = mesh.triangles[f];
-        std::sort(s.begin(), s.end());
-        keys.push_back({edge_key(s[0], s[1]), s[2], uint32_t(3 * f)});
-    }
-    const size_t dup_face = first_repeat(keys);
-    const size_t scan_end = std::min(first_bad, dup_face == SIZE_MAX ? nt : dup_face / 3 + 1);
-    keys.clear();
-    keys.reserve(3 * scan_end);
-    for (size_t f = 0; f < scan_end; ++f)
-        for (uint32_t i = 0; i < 3; ++i) {
-            const Triangle& t = mesh.triangles[f];
-            keys.push_back({edge_key(t[i], t[(i + 1) % 3]), 0, uint32_t(3 * f + i)});
+    const size_t dup_face = first_repeat(n, [&](auto&& f) {
+        for (size_t i = 0; i < first_bad; ++i) {
+            Triangle s = mesh.triangles[i];
+            std::sort(s.begin(), s.end());
+            f(s[0], Key{edge_key(s[1], s[2]), uint32_t(3 * i)});
         }
-    const size_t dup_edge = first_repeat(keys);
+    });
+    const size_t scan_end = std::min(first_bad, dup_face == SIZE_MAX ? nt : dup_face / 3 + 1);
+    const size_t dup_edge = first_repeat(n, [&](auto&& f) {
+        for (size_t i = 0; i < scan_end; ++i) {
+            const Triangle& t = mesh.triangles[i];
+            for (uint32_t k = 0; k < 3; ++k) f(t[k], Key{t[(k + 1) % 3], uint32_t(3 * i + k)});
+        }
+    });
 
     const size_t f_face = dup_face == SIZE_MAX ? nt : dup_face / 3, f_edge = dup_edge == SIZE_MAX ? nt : dup_edge / 3;
     if (first_bad < nt && first_bad <= f_face && first_bad <= f_edge) {
