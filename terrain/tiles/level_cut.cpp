@@ -17,15 +17,19 @@ bool PostLocator::still_valid(uint32_t post) const {
     return t != kNone && pm_.is_alive(t) && pm_.current_triangle(t) == corners_[post];
 }
 
-// Visibility walk from a triangle of the post's representative's star towards the post. A
+// Visibility walk towards the post: from the triangle that held it last (still alive, and a
+// piece of the surface that held it, so the walk is short), else from a triangle of the post's
+// representative's star (the climb to the representative was a fifth of a large tile build). A
 // triangle whose corners all see the post on their inner side contains it. Choosing among
 // several crossable edges at random keeps the walk from cycling in a non-Delaunay mesh.
 uint32_t PostLocator::locate(uint32_t post) {
     const Vec3 q = point(post);
-    const uint32_t rep = pm_.representative(post);
-    auto star = pm_.star(rep);
-    if (star.empty()) return kNone;
-    uint32_t t = star[0];
+    uint32_t t = tri_[post];
+    if (t == kNone || !pm_.is_alive(t)) {
+        auto star = pm_.star(pm_.representative(post));
+        if (star.empty()) return kNone;
+        t = star[0];
+    }
     for (int steps = 0; steps < 1 << 16; ++steps) {
         const auto c = pm_.current_triangle(t);
         int crossable[3], n = 0;
