@@ -50,10 +50,13 @@ uint32_t PostLocator::locate(uint32_t post) {
 // its representative is reported outside.
 uint32_t PostLocator::search(uint32_t post) {
     const Vec3 q = point(post);
-    std::vector<uint32_t> queue;
-    std::vector<uint32_t> seen;
-    for (uint32_t t : pm_.star(pm_.representative(post))) queue.push_back(t);
-    seen = queue;
+    // triangles seen by this search carry its stamp (a list searched linearly made a search
+    // quadratic in its queue: a thirtieth of a large tile build)
+    if (seen_.size() < pm_.original().triangles.size()) seen_.assign(pm_.original().triangles.size(), 0);
+    if (++stamp_ == 0) std::fill(seen_.begin(), seen_.end(), 0), stamp_ = 1;
+    std::vector<uint32_t>& queue = queue_;
+    queue.clear();
+    for (uint32_t t : pm_.star(pm_.representative(post))) queue.push_back(t), seen_[t] = stamp_;
     for (size_t head = 0; head < queue.size() && head < 8192; ++head) {
         const uint32_t t = queue[head];
         const auto c = pm_.current_triangle(t);
@@ -63,8 +66,8 @@ uint32_t PostLocator::search(uint32_t post) {
         if (inside) return t;
         for (int i = 0; i < 3; ++i) {
             const uint32_t n = pm_.triangle_across(t, c[i], c[(i + 1) % 3]);
-            if (n != kNone && std::find(seen.begin(), seen.end(), n) == seen.end()) {
-                seen.push_back(n);
+            if (n != kNone && seen_[n] != stamp_) {
+                seen_[n] = stamp_;
                 queue.push_back(n);
             }
         }

@@ -40,6 +40,8 @@ private:
     std::vector<std::array<uint32_t, 3>> corners_;  // its corners when cached
     std::vector<float> err_;
     uint32_t rng_ = 12345;
+    std::vector<uint32_t> seen_, queue_;  // search(): per original triangle, the stamp of the search that saw it
+    uint32_t stamp_ = 0;
 };
 
 struct CutStats {
