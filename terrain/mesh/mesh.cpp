@@ -33,9 +33,10 @@ static uint64_t edge_key(uint32_t a, uint32_t b) { return (uint64_t(a) << 32) | 
 // Keys in buckets by vertex instead of one global sort (every build validates its TIN; hash sets
 // of strings first took 5.4 s on a 1.6 M-triangle TIN, and one sort of all the 64-bit keys was
 // still over half of building its progressive mesh): a counting sort puts each vertex's keys in
-// flat offset + data arrays, and each bucket, a handful of keys, is sorted alone. The message is the one an in-order scan stops at: the first triangle
-// with a problem, and within it an index or repeat problem first, then a duplicate face, then its
-// first repeated directed edge (the second occurrence of a key is where such a scan would stop).
+// flat offset + data arrays, and each bucket, a handful of keys, is sorted alone. The message is
+// the one an in-order scan stops at: the first triangle with a problem, and within it an index or
+// repeat problem first, then a duplicate face, then its first repeated directed edge (the second
+// occurrence of a key is where such a scan would stop).
 namespace {
 struct Key {
     uint64_t rest;  // a directed edge's head, or a face's two larger vertices

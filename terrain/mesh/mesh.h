@@ -70,7 +70,8 @@ double border_tolerance_xy(const Mesh& mesh);
 double border_tolerance_xy(const Mesh& mesh, const std::vector<uint32_t>& successors);
 
 // Per vertex, the next vertex along the border with the mesh on its left (the head of its border
-// edge: a directed edge whose reverse no triangle holds); UINT32_MAX for a vertex off the border.
+// edge: a directed edge whose reverse no triangle holds; the highest head where a pinched vertex
+// has several); UINT32_MAX for a vertex off the border. Indices must be in range.
 std::vector<uint32_t> border_successors(const Mesh& mesh);
 
 // Drops vertices no triangle uses and renumbers the rest, keeping their order.

@@ -50,8 +50,8 @@ uint32_t PostLocator::locate(uint32_t post) {
 // its representative is reported outside.
 uint32_t PostLocator::search(uint32_t post) {
     const Vec3 q = point(post);
-    // triangles seen by this search carry its stamp (a list searched linearly made a search
-    // quadratic in its queue: a thirtieth of a large tile build)
+    // triangles seen by this search carry its stamp (a list searched linearly made the search
+    // quadratic in its queue, up to 8,192 triangles)
     if (seen_.size() < pm_.original().triangles.size()) seen_.assign(pm_.original().triangles.size(), 0);
     if (++stamp_ == 0) std::fill(seen_.begin(), seen_.end(), 0), stamp_ = 1;
     std::vector<uint32_t>& queue = queue_;

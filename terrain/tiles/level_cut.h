@@ -40,7 +40,8 @@ private:
     std::vector<std::array<uint32_t, 3>> corners_;  // its corners when cached
     std::vector<float> err_;
     uint32_t rng_ = 12345;
-    std::vector<uint32_t> seen_, queue_;  // search(): per original triangle, the stamp of the search that saw it
+    std::vector<uint32_t> seen_;   // search(): per original triangle, the stamp of the search that saw it
+    std::vector<uint32_t> queue_;  // search()'s queue, kept for its capacity
     uint32_t stamp_ = 0;
 };
 
