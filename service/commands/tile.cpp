@@ -43,8 +43,8 @@ static int run_tile(const std::vector<std::string>& argv) {
     io.format = args.get("format", "");
     io.z_units = args.get("z-units", "");
     const IngestResult data = ingest(input, io);
-    const TerrainModel model = build_terrain_model(data, args.get_double("max-edge-factor", 3.0));
-    ProgressiveMesh pm = model.pm;
+    TerrainModel model = build_terrain_model(data, args.get_double("max-edge-factor", 3.0));
+    ProgressiveMesh& pm = model.pm;  // cut in place: a copy held a second forest (trinidad.nc peak 2.84 -> 2.13 GB)
     const double simplify_s = seconds();
 
     PyramidOptions po;
