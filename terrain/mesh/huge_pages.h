@@ -8,9 +8,9 @@
 
 namespace terrain {
 
-// Call early in main(), before any large allocation. When GLIBC_TUNABLES does not mention glibc.malloc.hugetlb, adds
-// glibc.malloc.hugetlb=1 to it and executes this same program again with the same arguments
-// (same process id); the second start sees it and returns. A setting of the caller's (for
+// Call early in main(), before any large allocation. When GLIBC_TUNABLES does not mention
+// glibc.malloc.hugetlb, adds glibc.malloc.hugetlb=1 to it and executes this same program again
+// with the same arguments (same process id); the second start sees it and returns. A setting of the caller's (for
 // example glibc.malloc.hugetlb=0, to turn it off) is left alone, and when the re-execution fails
 // the program goes on as it is.
 void use_huge_pages(char** argv);

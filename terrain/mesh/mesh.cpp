@@ -59,8 +59,10 @@ size_t first_repeat(size_t n, Emit emit) {
         const auto first = sorted.begin() + off[v], last = sorted.begin() + off[v + 1];
         if (last - first < 2) continue;
         std::sort(first, last);
-        for (auto i = first + 1; i != last; ++i)
-            if (i->rest == (i - 1)->rest && (i - 1 == first || (i - 2)->rest != i->rest)) best = std::min<size_t>(best, i->at);
+        for (auto i = first + 1; i != last; ++i) {
+            const bool second = i->rest == (i - 1)->rest && (i - 1 == first || (i - 2)->rest != i->rest);
+            if (second) best = std::min<size_t>(best, i->at);
+        }
     }
     return best;
 }
@@ -147,7 +149,8 @@ std::vector<uint32_t> border_successors(const Mesh& mesh) {
     for (uint32_t a = 0; a < n; ++a)
         for (uint32_t i = off[a]; i < off[a + 1]; ++i) {
             const uint32_t b = out[i];
-            const bool twin = std::find(out.begin() + off[b], out.begin() + off[b + 1], a) != out.begin() + off[b + 1];
+            const auto b_first = out.begin() + off[b], b_last = out.begin() + off[b + 1];
+            const bool twin = std::find(b_first, b_last, a) != b_last;
             // several border edges from one vertex (a pinched border): the highest end, as before
             if (!twin && (next[a] == UINT32_MAX || b > next[a])) next[a] = b;
         }

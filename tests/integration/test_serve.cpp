@@ -3,8 +3,8 @@
 // problem+json body, and an unchanged data dir), kill -9 + restart of the storage, a graceful
 // stop, and the whole user path on real sample data once the build pipeline is wired in.
 #include <gtest/gtest.h>
-#include <cstdlib>
 
+#include <cstdlib>
 #include <functional>
 
 #include "server_harness.h"
