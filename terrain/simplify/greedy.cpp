@@ -34,7 +34,7 @@ constexpr uint32_t kEndGame = 0x80000000u;
 // several times larger than the L2 cache; this one sifts a few entries of a heap a third the size.
 class Driver {
 public:
-    Driver(ProgressiveMesh& pm, CollapseCost& cost) : pm_(pm), cost_(cost) {}
+    Driver(ProgressiveMesh& pm, CollapseCost& cost) : pm_(pm), cost_(cost), by_position_(cost.by_target_position()) {}
 
     SimplifyResult run(size_t target) {
         SimplifyResult r;
@@ -49,7 +49,7 @@ public:
         // every node a run can make: fewer collapses than visible nodes
         const size_t capacity = pm_.node_count() + pm_.visible_nodes().size();
         if (capacity >= kEndGame) throw std::length_error("greedy simplification: too many nodes");
-        pos_.assign(capacity, kNone);
+        node_.assign(capacity, NodeState{});
         blocked_.resize(capacity);
         fill_all();
         bool rescanned = false;
@@ -85,6 +85,7 @@ public:
                 continue;
             }
             const size_t faces_before = pm_.face_count();
+            if (by_position_) pm_.neighbours(e.to, to_ring_);  // for after_collapse (its stars are read next)
             const uint32_t node = pm_.collapse(e.from, e.to);  // checks legality once; kNone = refused
             if (node == kNone) {
                 refuse(e, 0);
@@ -95,10 +96,10 @@ public:
             rescanned = false;
             remove(e.from);
             remove(e.to);
-            blocked_[e.from].clear();
-            blocked_[e.to].clear();
+            unblock(e.from);
+            unblock(e.to);
             cost_.collapsed(pm_, node, e.from, e.to);
-            after_collapse(node);
+            after_collapse(node, e.to);
         }
         r.output_faces = pm_.face_count();
         r.exact = r.output_faces == target;
@@ -135,22 +136,19 @@ private:
         return false;
     }
 
+    void unblock(uint32_t v) {
+        if (node_[v].refused) blocked_[v].clear(), node_[v].refused = 0;
+    }
     bool is_blocked(uint32_t v, uint32_t to) const {
         for (uint32_t b : blocked_[v])
             if ((b & ~kEndGame) == to) return true;
         return false;
     }
 
-    Entry entry(uint32_t from, uint32_t to) { return {static_cast<float>(cost_.cost(pm_, from, to)), from, to}; }
-
     // v's best over its whole one-ring (not blocked), into the heap; out of it when there is none.
-    // Its own ring buffer: after_collapse calls it while walking ring_.
+    // Its own buffers: after_collapse calls it while walking ring_.
     void evaluate(uint32_t v) {
-        pm_.neighbours(v, ring2_);
-        for (uint32_t n : ring2_) cost_.prefetch(n);
-        Entry best{0, kNone, kNone};
-        for (uint32_t n : ring2_)
-            if (blocked_[v].empty() || !is_blocked(v, n)) offer(best, entry(v, n));
+        const Entry best = best_outgoing(v, ring2_, cost2_);
         if (best.from == kNone)
             remove(v);
         else
@@ -160,75 +158,93 @@ private:
     // e, the best of e.from, is refused (flag kEndGame: skipped by the end-game rule): the next best.
     void refuse(const Entry& e, uint32_t flag) {
         blocked_[e.from].push_back(e.to | flag);
+        node_[e.from].refused = uint32_t(blocked_[e.from].size());
         evaluate(e.from);
     }
 
-    // Every visible node's best, heapified once; every block lifted. Each edge is costed once, both
-    // directions together.
+    // v's cheapest collapse onto a neighbour that has not refused it (from = kNone: none). All of
+    // v's costs in one call: a model reads v's own data once (QEM: its 88-byte quadric).
+    Entry best_outgoing(uint32_t v, std::vector<uint32_t>& ring, std::vector<double>& costs) {
+        pm_.neighbours(v, ring);
+        costs.resize(ring.size());
+        cost_.costs_from(pm_, v, ring.data(), ring.size(), costs.data());
+        Entry best{0, kNone, kNone};
+        const bool refused = node_[v].refused;
+        for (size_t i = 0; i < ring.size(); ++i)
+            if (!refused || !is_blocked(v, ring[i])) offer(best, {static_cast<float>(costs[i]), v, ring[i]});
+        return best;
+    }
+
+    // Every visible node's best, heapified once; every block lifted.
     void fill_all() {
-        for (const Entry& e : heap_) pos_[e.from] = kNone;
+        for (const Entry& e : heap_) node_[e.from].pos = kNone;
         heap_.clear();
-        for (auto& b : blocked_) b.clear();
-        const std::vector<uint32_t>& visible = pm_.visible_nodes();
-        fill_best_.resize(pos_.size());
-        for (uint32_t v : visible) fill_best_[v] = {0, kNone, kNone};
-        for (uint32_t v : visible) {
-            pm_.neighbours(v, ring_);
-            for (uint32_t n : ring_) {
-                if (n < v) continue;
-                double vn, nv;
-                cost_.costs(pm_, v, n, vn, nv);
-                offer(fill_best_[v], {static_cast<float>(vn), v, n});
-                offer(fill_best_[n], {static_cast<float>(nv), n, v});
-            }
+        for (uint32_t v = 0; v < node_.size(); ++v) unblock(v);
+        for (uint32_t v : pm_.visible_nodes()) {
+            const Entry best = best_outgoing(v, ring_, cost_buf_);
+            if (best.from != kNone) heap_.push_back(best);
         }
-        for (uint32_t v : visible)
-            if (fill_best_[v].from != kNone) heap_.push_back(fill_best_[v]);
         std::make_heap(heap_.begin(), heap_.end(), [](const Entry& a, const Entry& b) { return before(b, a); });
-        for (uint32_t i = 0; i < heap_.size(); ++i) pos_[heap_[i].from] = i;
+        for (uint32_t i = 0; i < heap_.size(); ++i) node_[heap_[i].from].pos = i;
     }
     static void offer(Entry& best, const Entry& c) {
         if (best.from == kNone || before(c, best)) best = c;
     }
 
-    // Around the new node: its own best, and each neighbour's, which changes only by the new edge
-    // to the node (both directions costed together), unless a refusal of it is lifted (its one-ring
+    // Around the new node (made by collapsing onto `kept`): its own best, and each neighbour's,
+    // which changes only by the new edge to the node, unless a refusal of it is lifted (its one-ring
     // changed), which needs its whole one-ring again.
-    void after_collapse(uint32_t node) {
+    //
+    // A neighbour n of `kept` had n -> kept, and n's entry was at most that (not refused). With a
+    // cost that sees the target's position only (CollapseCost::by_target_position), n -> node costs
+    // the same, and the node's id is higher, so it cannot come before n's entry: its cost is not
+    // even asked for. This spares the neighbours' own data (QEM: their quadrics) for all but the
+    // moved node's neighbours.
+    void after_collapse(uint32_t node, uint32_t kept) {
         pm_.neighbours(node, ring_);
-        for (uint32_t n : ring_) cost_.prefetch(n);
-        inward_.resize(ring_.size());
-        Entry best{0, kNone, kNone};
-        for (size_t i = 0; i < ring_.size(); ++i) {
-            double out, in;
-            cost_.costs(pm_, node, ring_[i], out, in);
-            offer(best, {static_cast<float>(out), node, ring_[i]});
-            inward_[i] = static_cast<float>(in);
+        const size_t k = ring_.size();
+        had_kept_.resize(k);
+        for (size_t i = 0; i < k; ++i) {
+            const uint32_t n = ring_[i];
+            had_kept_[i] = by_position_ && node > kept && std::count(to_ring_.begin(), to_ring_.end(), n);
+            if (!had_kept_[i]) cost_.prefetch(n);
         }
+        out_.resize(k);
+        cost_.costs_from(pm_, node, ring_.data(), k, out_.data());
+        Entry best{0, kNone, kNone};
+        for (size_t i = 0; i < k; ++i) offer(best, {static_cast<float>(out_[i]), node, ring_[i]});
         if (best.from != kNone) set(node, best);
         for (size_t i = 0; i < ring_.size(); ++i) {
             const uint32_t n = ring_[i];
-            std::vector<uint32_t>& b = blocked_[n];
-            const size_t nb = b.size();
-            if (nb) b.erase(std::remove_if(b.begin(), b.end(), [](uint32_t x) { return !(x & kEndGame); }), b.end());
-            const uint32_t at = pos_[n];
-            if (b.size() != nb || at == kNone) {
+            // n's heap slot and its refusal count share a cache line: the refusal lists themselves
+            // (rare) are read only when there are some.
+            const NodeState st = node_[n];
+            bool lifted = false;
+            if (st.refused) {
+                std::vector<uint32_t>& b = blocked_[n];
+                b.erase(std::remove_if(b.begin(), b.end(), [](uint32_t x) { return !(x & kEndGame); }), b.end());
+                lifted = b.size() != st.refused;
+                node_[n].refused = uint32_t(b.size());
+            }
+            const uint32_t at = st.pos;
+            if (lifted || at == kNone) {
                 evaluate(n);
                 continue;
             }
+            if (had_kept_[i] && !node_[n].refused) continue;  // (an end-game refusal of n -> kept may remain)
             // A best that pointed at one of the two collapsed nodes stays, a lower bound of n's true best
             // (its other candidates are unchanged), until it comes to the top, where the node is
             // evaluated again. Over half of such nodes are collapsed away before that (bunny at
             // 1,000 faces: 21.7 k of some 47 k come to the top), and their one-ring is not walked.
-            const Entry c{inward_[i], n, node};
+            const Entry c{static_cast<float>(cost_.cost(pm_, n, node)), n, node};
             if (before(c, heap_[at])) set(n, c);
         }
     }
 
-    // ---- the indexed heap (pos_[node] = index of its entry, kNone when it has none)
+    // ---- the indexed heap (node_[node].pos = index of its entry, kNone when it has none)
     void place(uint32_t i, const Entry& e) {
         heap_[i] = e;
-        pos_[e.from] = i;
+        node_[e.from].pos = i;
     }
     void sift_up(uint32_t i, Entry e) {
         while (i > 0) {
@@ -252,7 +268,7 @@ private:
         place(i, e);
     }
     void set(uint32_t v, const Entry& e) {
-        const uint32_t at = pos_[v];
+        const uint32_t at = node_[v].pos;
         if (at == kNone) {
             heap_.push_back(e);
             sift_up(uint32_t(heap_.size() - 1), e);
@@ -263,9 +279,9 @@ private:
         }
     }
     void remove(uint32_t v) {
-        const uint32_t at = pos_[v];
+        const uint32_t at = node_[v].pos;
         if (at == kNone) return;
-        pos_[v] = kNone;
+        node_[v].pos = kNone;
         const Entry last = heap_.back();
         heap_.pop_back();
         if (at == heap_.size()) return;
@@ -278,11 +294,17 @@ private:
     ProgressiveMesh& pm_;
     CollapseCost& cost_;
     std::vector<Entry> heap_;
-    std::vector<uint32_t> pos_;
+    struct NodeState {
+        uint32_t pos = kNone;  // its entry's index in heap_, kNone when it has none
+        uint32_t refused = 0;  // = blocked_[node].size()
+    };
+    std::vector<NodeState> node_;
     std::vector<std::vector<uint32_t>> blocked_;  // by node: targets refused (see kEndGame)
+    const bool by_position_;  // the cost model's by_target_position()
     std::vector<uint32_t> ring_, ring2_;
-    std::vector<float> inward_;     // after_collapse: cost of each ring node's collapse onto the new node
-    std::vector<Entry> fill_best_;  // fill_all: best by node
+    std::vector<uint32_t> to_ring_;  // the kept node's one-ring before the collapse (when by_position_)
+    std::vector<uint8_t> had_kept_;  // after_collapse: ring_[i] was in to_ring_
+    std::vector<double> out_, cost_buf_, cost2_;
     std::vector<uint32_t> border_nodes_;  // nodes made by border collapses, in order
 };
 
@@ -290,6 +312,7 @@ struct EdgeLength : CollapseCost {
     double cost(const ProgressiveMesh& pm, uint32_t from, uint32_t to) override {
         return length(pm.position(from) - pm.position(to));
     }
+    bool by_target_position() const override { return true; }
     void collapsed(const ProgressiveMesh&, uint32_t, uint32_t, uint32_t) override {}
 };
 

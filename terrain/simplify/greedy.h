@@ -36,12 +36,16 @@ struct SimplifyResult {
 struct CollapseCost {
     virtual ~CollapseCost() = default;
     virtual double cost(const ProgressiveMesh& pm, uint32_t from, uint32_t to) = 0;
-    // Both directions of edge ab, bit for bit what cost() gives; a model may share their work.
-    virtual void costs(const ProgressiveMesh& pm, uint32_t a, uint32_t b, double& ab, double& ba) {
-        ab = cost(pm, a, b);
-        ba = cost(pm, b, a);
+    // The costs of from -> each of to[0..k), bit for bit what cost() gives, into out; a model may
+    // read from's data once for all of them.
+    virtual void costs_from(const ProgressiveMesh& pm, uint32_t from, const uint32_t* to, size_t k, double* out) {
+        for (size_t i = 0; i < k; ++i) out[i] = cost(pm, from, to[i]);
     }
     virtual void collapsed(const ProgressiveMesh& pm, uint32_t node, uint32_t from, uint32_t to) = 0;
+    // True when cost(from, to) depends on `to` only through its position (and on from's own data):
+    // then from -> the node of a collapse onto `to` (which keeps to's position) costs what
+    // from -> to did, and the driver does not ask again.
+    virtual bool by_target_position() const { return false; }
     // A hint: costs of edges at `node` are asked for next, among several nodes' (a model whose
     // per-node data misses the cache fetches it now, so the misses overlap).
     virtual void prefetch(uint32_t /*node*/) const {}

@@ -105,12 +105,11 @@ struct QuadricCost : CollapseCost {
         if (options.include_kept_quadric) sum += q[to];
         return finish(sum, sum.evaluate(pm.position(to)));
     }
-    void costs(const ProgressiveMesh& pm, uint32_t a, uint32_t b, double& ab, double& ba) override {
-        if (!options.include_kept_quadric) return CollapseCost::costs(pm, a, b, ab, ba);
-        Quadric sum = q[a];
-        sum += q[b];  // the same sum both ways: IEEE addition commutes
-        ab = finish(sum, sum.evaluate(pm.position(b)));
-        ba = finish(sum, sum.evaluate(pm.position(a)));
+    bool by_target_position() const override { return !options.include_kept_quadric; }
+    void costs_from(const ProgressiveMesh& pm, uint32_t from, const uint32_t* to, size_t k, double* out) override {
+        if (options.include_kept_quadric) return CollapseCost::costs_from(pm, from, to, k, out);
+        const Quadric& own = q[from];
+        for (size_t i = 0; i < k; ++i) out[i] = finish(own, own.evaluate(pm.position(to[i])));
     }
     double finish(const Quadric& sum, double e) const {
         e = std::max(0.0, e);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <map>
 #include <set>
 #include <vector>
@@ -261,6 +262,25 @@ struct HashCost : CollapseCost {
     void collapsed(const ProgressiveMesh&, uint32_t, uint32_t, uint32_t) override {}
 };
 
+// A hashed cost of the moving node's id and the kept node's position: it sees the target through
+// its position only (by_target_position), as QEM and shortest edge do, so the driver skips the
+// costs a collapse cannot change; as floats some edges tie.
+struct PositionHashCost : CollapseCost {
+    double cost(const ProgressiveMesh& pm, uint32_t from, uint32_t to) override {
+        const Vec3 p = pm.position(to);
+        uint64_t x = from;
+        for (double c : {p.x, p.y, p.z}) {
+            uint64_t bits;
+            std::memcpy(&bits, &c, sizeof bits);
+            x = (x ^ bits) * 0x9e3779b97f4a7c15ULL;
+            x ^= x >> 31;
+        }
+        return double(x >> 40) * 0x1.0p-24;
+    }
+    void collapsed(const ProgressiveMesh&, uint32_t, uint32_t, uint32_t) override {}
+    bool by_target_position() const override { return true; }
+};
+
 struct ReferenceRun {
     size_t refusals = 0, end_game = 0;
 };
@@ -329,7 +349,9 @@ ReferenceRun reference_greedy(ProgressiveMesh& pm, size_t goal, CollapseCost& co
 
 TEST(Simplify, GreedyTakesTheCheapestUnrefusedEdgeEveryTime) {
     // The heap of per-node bests must make the same collapses, in the same order, as a scan of every
-    // directed edge before each one: the forests must be identical node by node.
+    // directed edge before each one: the forests must be identical node by node. Both kinds of cost
+    // model: one keyed by the nodes' ids, and one that sees the target's position only, for which
+    // the driver leaves out the costs a collapse cannot lower.
     const Mesh tin = terrain::testing::ascii_grid_tin(TERRAIN_SAMPLES "/blanca.asc", 30, 30);
     struct Case {
         const Mesh* mesh;
@@ -338,20 +360,25 @@ TEST(Simplify, GreedyTakesTheCheapestUnrefusedEdgeEveryTime) {
     };
     const Mesh holed = cow_with_hole();
     size_t refusals = 0, end_game = 0;
-    for (const Case& c : {Case{&tin, SurfaceKind::terrain, 101}, Case{&tin, SurfaceKind::terrain, 100},
-                          Case{&holed, SurfaceKind::general, 581}}) {
-        HashCost cost;
-        ProgressiveMesh heap_pm(*c.mesh, c.kind), scan_pm(*c.mesh, c.kind);
-        const SimplifyResult r = greedy_simplify(heap_pm, c.target, cost);
-        ASSERT_EQ(r.expansions, 0u) << "the reference has no undo of a border collapse";
-        const ReferenceRun ref = reference_greedy(scan_pm, c.target, cost);
-        refusals += ref.refusals;
-        end_game += ref.end_game;
-        EXPECT_EQ(heap_pm.face_count(), scan_pm.face_count());
-        ASSERT_EQ(heap_pm.node_count(), scan_pm.node_count());
-        for (uint32_t id = uint32_t(c.mesh->positions.size()); id < heap_pm.node_count(); ++id) {
-            ASSERT_EQ(heap_pm.node(id).child, scan_pm.node(id).child) << "collapse " << id - c.mesh->positions.size();
-            ASSERT_EQ(heap_pm.node(id).position_leaf, scan_pm.node(id).position_leaf);
+    HashCost by_ids;
+    PositionHashCost by_position;
+    for (CollapseCost* cost : {static_cast<CollapseCost*>(&by_ids), static_cast<CollapseCost*>(&by_position)}) {
+        SCOPED_TRACE(cost == &by_ids ? "cost by ids" : "cost by target position");
+        for (const Case& c : {Case{&tin, SurfaceKind::terrain, 101}, Case{&tin, SurfaceKind::terrain, 100},
+                              Case{&holed, SurfaceKind::general, 581}}) {
+            ProgressiveMesh heap_pm(*c.mesh, c.kind), scan_pm(*c.mesh, c.kind);
+            const SimplifyResult r = greedy_simplify(heap_pm, c.target, *cost);
+            ASSERT_EQ(r.expansions, 0u) << "the reference has no undo of a border collapse";
+            const ReferenceRun ref = reference_greedy(scan_pm, c.target, *cost);
+            refusals += ref.refusals;
+            end_game += ref.end_game;
+            EXPECT_EQ(heap_pm.face_count(), scan_pm.face_count());
+            ASSERT_EQ(heap_pm.node_count(), scan_pm.node_count());
+            for (uint32_t id = uint32_t(c.mesh->positions.size()); id < heap_pm.node_count(); ++id) {
+                const size_t collapse = id - c.mesh->positions.size();
+                ASSERT_EQ(heap_pm.node(id).child, scan_pm.node(id).child) << "collapse " << collapse;
+                ASSERT_EQ(heap_pm.node(id).position_leaf, scan_pm.node(id).position_leaf);
+            }
         }
     }
     // The cases reach both kinds of skipped edge.
