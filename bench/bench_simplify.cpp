@@ -46,6 +46,13 @@ void BM_QemTerrain(benchmark::State& state) {
                    [](ProgressiveMesh& pm, size_t t) { return simplify_qem(pm, t); });
 }
 
+// The leaf quadrics QEM starts from (part of BM_QemBunny's time).
+void BM_VertexQuadricsBunny(benchmark::State& state) {
+    const Mesh& mesh = bunny();
+    for (auto _ : state) benchmark::DoNotOptimize(vertex_quadrics(mesh, SurfaceKind::general).data());
+    state.SetItemsProcessed(int64_t(state.iterations()) * int64_t(mesh.face_count()));
+}
+
 // Random collapses (the annealer's random start): the heap holds many live entries for refused
 // collapses queued again, which once made its compaction run on every pop (quadratic).
 void BM_RandomTerrain(benchmark::State& state) {
@@ -56,6 +63,7 @@ void BM_RandomTerrain(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_QemBunny)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VertexQuadricsBunny)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ShortestEdgeBunny)->Arg(1000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_QemTerrain)->Arg(1786)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RandomTerrain)->Arg(1786)->Unit(benchmark::kMillisecond);

@@ -85,7 +85,11 @@ public:
                 continue;
             }
             const size_t faces_before = pm_.face_count();
-            if (by_position_) pm_.neighbours(e.to, to_ring_);  // for after_collapse (its stars are read next)
+            if (by_position_) {  // for after_collapse; the collapse check reads the same star next
+                const auto star = pm_.star(e.to);
+                kept_star_.resize(star.size());  // a few ids: a loop, not a call to memmove
+                for (size_t i = 0; i < star.size(); ++i) kept_star_[i] = star[i];
+            }
             const uint32_t node = pm_.collapse(e.from, e.to);  // checks legality once; kNone = refused
             if (node == kNone) {
                 refuse(e, 0);
@@ -203,10 +207,16 @@ private:
     void after_collapse(uint32_t node, uint32_t kept) {
         pm_.neighbours(node, ring_);
         const size_t k = ring_.size();
+        // kept's old one-ring: the corners of its old star's triangles, now (kept renamed to the
+        // node) or as they were when the collapse removed them; a superset, with kept and the node
+        kept_ring_.clear();
+        if (by_position_ && node > kept)
+            for (uint32_t t : kept_star_)
+                for (uint32_t c : pm_.current_triangle(t)) kept_ring_.push_back(c);
         had_kept_.resize(k);
         for (size_t i = 0; i < k; ++i) {
             const uint32_t n = ring_[i];
-            had_kept_[i] = by_position_ && node > kept && std::count(to_ring_.begin(), to_ring_.end(), n);
+            had_kept_[i] = std::count(kept_ring_.begin(), kept_ring_.end(), n) != 0;
             if (!had_kept_[i]) cost_.prefetch(n);
         }
         out_.resize(k);
@@ -302,7 +312,7 @@ private:
     std::vector<std::vector<uint32_t>> blocked_;  // by node: targets refused (see kEndGame)
     const bool by_position_;  // the cost model's by_target_position()
     std::vector<uint32_t> ring_, ring2_;
-    std::vector<uint32_t> to_ring_;  // the kept node's one-ring before the collapse (when by_position_)
+    std::vector<uint32_t> kept_star_, kept_ring_;  // the kept node's star before the collapse (when by_position_)
     std::vector<uint8_t> had_kept_;  // after_collapse: ring_[i] was in to_ring_
     std::vector<double> out_, cost_buf_, cost2_;
     std::vector<uint32_t> border_nodes_;  // nodes made by border collapses, in order

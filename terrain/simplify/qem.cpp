@@ -121,8 +121,12 @@ struct QuadricCost : CollapseCost {
         __builtin_prefetch(at + sizeof(Quadric) - 1);  // 88 bytes: usually two cache lines
     }
     void collapsed(const ProgressiveMesh&, uint32_t node, uint32_t from, uint32_t to) override {
-        if (q.size() <= node) q.resize(node + 1);
-        q[node] = q[from];
+        if (q.size() == node) {
+            q.push_back(q[from]);  // room was reserved (simplify_qem); a resize would zero it first
+        } else {
+            if (q.size() < node) q.resize(node + 1);
+            q[node] = q[from];
+        }
         q[node] += q[to];
     }
 };
