@@ -207,16 +207,20 @@ private:
     void after_collapse(uint32_t node, uint32_t kept) {
         pm_.neighbours(node, ring_);
         const size_t k = ring_.size();
-        // kept's old one-ring: the corners of its old star's triangles, now (kept renamed to the
-        // node) or as they were when the collapse removed them; a superset, with kept and the node
-        kept_ring_.clear();
-        if (by_position_ && node > kept)
+        // kept's old one-ring: the corners of its old star's triangles other than the node, now
+        // (kept renamed to the node) or as they were when the collapse removed them (with kept)
+        size_t nk = 0;
+        if (by_position_ && node > kept) {
+            if (kept_ring_.size() < 3 * kept_star_.size()) kept_ring_.resize(3 * kept_star_.size());
             for (uint32_t t : kept_star_)
-                for (uint32_t c : pm_.current_triangle(t)) kept_ring_.push_back(c);
+                for (uint32_t c : pm_.current_triangle(t))
+                    if (c != node) kept_ring_[nk++] = c;
+        }
         had_kept_.resize(k);
+        const uint32_t* kr = kept_ring_.data();
         for (size_t i = 0; i < k; ++i) {
             const uint32_t n = ring_[i];
-            had_kept_[i] = std::count(kept_ring_.begin(), kept_ring_.end(), n) != 0;
+            had_kept_[i] = std::find(kr, kr + nk, n) != kr + nk;
             if (!had_kept_[i]) cost_.prefetch(n);
         }
         out_.resize(k);
