@@ -152,7 +152,7 @@ private:
     // v's best over its whole one-ring (not blocked), into the heap; out of it when there is none.
     // Its own buffers: after_collapse calls it while walking ring_.
     void evaluate(uint32_t v) {
-        const Entry best = best_outgoing(v, ring2_, cost2_);
+        const Entry best = best_outgoing(v, ring2_, costs2_);
         if (best.from == kNone)
             remove(v);
         else
@@ -185,7 +185,7 @@ private:
         heap_.clear();
         for (uint32_t v = 0; v < node_.size(); ++v) unblock(v);
         for (uint32_t v : pm_.visible_nodes()) {
-            const Entry best = best_outgoing(v, ring_, cost_buf_);
+            const Entry best = best_outgoing(v, ring_, costs_);
             if (best.from != kNone) heap_.push_back(best);
         }
         std::make_heap(heap_.begin(), heap_.end(), [](const Entry& a, const Entry& b) { return before(b, a); });
@@ -223,10 +223,10 @@ private:
             had_kept_[i] = std::find(kr, kr + nk, n) != kr + nk;
             if (!had_kept_[i]) cost_.prefetch(n);
         }
-        out_.resize(k);
-        cost_.costs_from(pm_, node, ring_.data(), k, out_.data());
+        costs_.resize(k);
+        cost_.costs_from(pm_, node, ring_.data(), k, costs_.data());
         Entry best{0, kNone, kNone};
-        for (size_t i = 0; i < k; ++i) offer(best, {static_cast<float>(out_[i]), node, ring_[i]});
+        for (size_t i = 0; i < k; ++i) offer(best, {static_cast<float>(costs_[i]), node, ring_[i]});
         if (best.from != kNone) set(node, best);
         for (size_t i = 0; i < ring_.size(); ++i) {
             const uint32_t n = ring_[i];
@@ -315,10 +315,11 @@ private:
     std::vector<NodeState> node_;
     std::vector<std::vector<uint32_t>> blocked_;  // by node: targets refused (see kEndGame)
     const bool by_position_;  // the cost model's by_target_position()
-    std::vector<uint32_t> ring_, ring2_;
-    std::vector<uint32_t> kept_star_, kept_ring_;  // the kept node's star before the collapse (when by_position_)
-    std::vector<uint8_t> had_kept_;  // after_collapse: ring_[i] was in to_ring_
-    std::vector<double> out_, cost_buf_, cost2_;
+    std::vector<uint32_t> ring_, ring2_;  // a node's one-ring (ring2_: evaluate's, see there)
+    std::vector<double> costs_, costs2_;  // costs_[i]: from the ring's node to ring_[i]; costs2_ for ring2_
+    std::vector<uint32_t> kept_star_;     // the kept node's star before the collapse (when by_position_)
+    std::vector<uint32_t> kept_ring_;     // after_collapse: the kept node's old one-ring (a buffer that only grows)
+    std::vector<uint8_t> had_kept_;       // after_collapse: ring_[i] is in the kept node's old one-ring
     std::vector<uint32_t> border_nodes_;  // nodes made by border collapses, in order
 };
 

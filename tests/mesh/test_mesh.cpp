@@ -140,13 +140,12 @@ TEST(Mesh, BorderSuccessorsFollowTheHalfEdgesWithoutTwin) {
         const std::vector<uint32_t> got = border_successors(grid);
         const std::vector<uint32_t> want = border_successors_by_definition(grid);
         ASSERT_EQ(got, want) << "round " << round;
-        // the dropped triangles leave pinched vertices: several border edges leave one vertex
-        std::map<uint32_t, int> out;
-        std::set<std::pair<uint32_t, uint32_t>> edges;
-        for (const Triangle& t : grid.triangles)
-            for (int k = 0; k < 3; ++k) edges.insert({t[k], t[(k + 1) % 3]});
-        for (const auto& [a, b] : edges) out[a] += !edges.count({b, a});
-        if (round == 0) {
+        if (round == 0) {  // the dropped triangles leave pinched vertices: several border edges leave one vertex
+            std::map<uint32_t, int> out;
+            std::set<std::pair<uint32_t, uint32_t>> edges;
+            for (const Triangle& t : grid.triangles)
+                for (int k = 0; k < 3; ++k) edges.insert({t[k], t[(k + 1) % 3]});
+            for (const auto& [a, b] : edges) out[a] += !edges.count({b, a});
             EXPECT_GT(std::count_if(out.begin(), out.end(), [](const auto& e) { return e.second > 1; }), 0);
         }
     }
