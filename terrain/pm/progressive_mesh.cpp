@@ -109,14 +109,19 @@ void ProgressiveMesh::reserve_nodes(size_t n) {
     ns_.reserve(cap + 1);
 }
 
+// The per-node flags and star references take the whole reserved capacity at once (entries past
+// the last node read as invisible, starless and unflagged): grown by one entry per collapse, their
+// five resizes were 4 % of a QEM run's instructions on the bunny.
 void ProgressiveMesh::grow_node_arrays(size_t n) {
+    if (visible_.size() >= n) return;
     reserve_nodes(n);
-    if (visible_.size() < n) visible_.resize(n, 0);
-    if (vis_pos_.size() < n) vis_pos_.resize(n, kNone);
-    if (stars_.size() < n) stars_.resize(n);
-    if (err_valid_.size() < n) err_valid_.resize(n, 0);
-    if (forced_.size() < n) forced_.resize(n, 0);
-    ensure_scratch(n);
+    const size_t to = std::max(n, nodes_.capacity());
+    visible_.resize(to, 0);
+    vis_pos_.resize(to, kNone);
+    stars_.resize(to);
+    err_valid_.resize(to, 0);
+    forced_.resize(to, 0);
+    ensure_scratch(to);
 }
 
 void ProgressiveMesh::ensure_scratch(size_t n) const {
@@ -599,24 +604,40 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
     scratch_.resize(sf.size() + st.size());  // written in place: push_back does not inline here
     size_t ns = 0;
     const char* why = nullptr;
+    // q's new fan needs no pass of its own (as check_fan makes for a split). Every operation keeps
+    // each directed edge in at most one triangle and no face twice; with the link condition above,
+    // a directed edge q-x twice would need x to be a third corner, whose edge triangle holds one of
+    // the two. So only two faults remain:
+    //  - the same face twice: from and to both on a triangle over the two third corners (the
+    //    collapse of a tetrahedron);
+    //  - more than one fan (links > 1, as in check_fan: neighbours minus triangles), counted from
+    //    the two one-rings: na + nb - 2 - ne neighbours, less each third corner on no triangle but
+    //    its edge triangle, and sf + st - 2 ne triangles.
+    const uint32_t t0 = e_third_[0], t1 = ne == 2 ? e_third_[1] : kNone;
+    const auto over_thirds = [&](const std::array<uint32_t, 3>& c) {
+        return ne == 2 && (c[0] == t0 || c[1] == t0 || c[2] == t0) && (c[0] == t1 || c[1] == t1 || c[2] == t1);
+    };
+    bool twice_a = false, twice_b = false;
     for (uint32_t t : sf) {
         if (t == e_tris_[0] || t == e_tris_[1]) continue;
         ScratchTri& s = scratch_[ns++];
         s = {t, cur_[t], 0};
+        twice_a |= over_thirds(s.c);
         s.c[corner_index(s.c, from)] = q;
     }
     for (uint32_t t : st) {
         if (t == e_tris_[0] || t == e_tris_[1]) continue;
         ScratchTri& s = scratch_[ns++];
         s = {t, cur_[t], 1};
+        twice_b |= over_thirds(s.c);
         s.c[corner_index(s.c, to)] = q;
     }
     scratch_.resize(ns);
-    int links = 0;
-    fan_tris_.resize(ns);
-    for (uint32_t k = 0; k < ns; ++k) fan_tris_[k] = k;
-    why = check_fan(q, fan_tris_, links);
-    if (!why && links > 1) why = "non-manifold vertex";
+    int alone = 0;  // third corners on no triangle but their edge triangle
+    for (int j = 0; j < ne; ++j) alone += ns_[e_third_[j]].cnt_a == 1 && ns_[e_third_[j]].cnt_b == 1;
+    const long links = long(na + nb) - 2 - ne - alone - long(ns);
+    if (twice_a && twice_b) why = "duplicate face";
+    else if (links > 1) why = "non-manifold vertex";
     if (!why && geometry)
         for (const ScratchTri& s : scratch_)
             if (s.kind == 0 && !triangle_ok(s.t, s.c, &cur_[s.t])) {

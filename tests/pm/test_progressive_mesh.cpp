@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <random>
 #include <set>
 #include <sstream>
@@ -406,6 +407,87 @@ TEST(ProgressiveMesh, IllegalCollapsesAreRefusedWithAReason) {
         EXPECT_EQ(pm.why_not_expand(7), "leaf");
         EXPECT_FALSE(pm.expand(7));
     }
+}
+
+// The collapse check judges the new fan around the collapse point from counts of the two
+// one-rings (progressive_mesh.cpp). Against the resulting mesh itself, built here: its faces must
+// pass validate_manifold (each edge at most twice with opposite orientations, no face twice) and
+// the kept vertex must have at most one open fan (neighbours minus triangles <= 1). Meshes: grids
+// with random triangles removed, so that pinched vertices (several fans), holes and lone triangles
+// occur, and two tetrahedra glued at a vertex, whose every collapse repeats a face.
+TEST(ProgressiveMesh, CollapseFanCheckAgreesWithTheResultingMesh) {
+    const auto fan_fault = [](const std::string& why) {
+        return why == "duplicate face" || why == "non-manifold vertex" || why == "non-manifold edge";
+    };
+    // true when collapsing from onto to leaves a manifold mesh with one fan at `to`
+    const auto result_ok = [](const ProgressiveMesh& pm, uint32_t from, uint32_t to) {
+        Mesh m;
+        std::vector<uint32_t> id(pm.node_count(), kNone);
+        for (uint32_t v : pm.visible_nodes()) id[v] = uint32_t(m.positions.size()), m.positions.push_back(pm.position(v));
+        for (uint32_t t = 0; t < pm.original().triangles.size(); ++t) {
+            if (!pm.is_alive(t)) continue;
+            Triangle c = pm.current_triangle(t);
+            for (uint32_t& x : c) x = id[x == from ? to : x];
+            if (c[0] != c[1] && c[1] != c[2] && c[0] != c[2]) m.triangles.push_back(c);
+        }
+        if (!validate_manifold(m).empty()) return false;
+        std::set<uint32_t> ring;
+        int tris = 0;
+        for (const Triangle& c : m.triangles)
+            if (std::find(c.begin(), c.end(), id[to]) != c.end()) {
+                ++tris;
+                for (uint32_t x : c)
+                    if (x != id[to]) ring.insert(x);
+            }
+        return int(ring.size()) - tris <= 1;
+    };
+    std::vector<Mesh> meshes;
+    std::mt19937_64 rng(11);
+    for (int k = 0; k < 6; ++k) {
+        Mesh g = grid(9);
+        std::vector<Triangle> kept;
+        for (const Triangle& t : g.triangles)
+            if (rng() % 5 != 0) kept.push_back(t);
+        g.triangles = kept;
+        meshes.push_back(g);
+    }
+    {
+        Mesh two;  // tetrahedra sharing vertex 0
+        two.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {-1, 0, 0}, {0, -1, 0}, {0, 0, -1}};
+        two.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}, {0, 5, 4}, {0, 4, 6}, {0, 6, 5}, {4, 5, 6}};
+        meshes.push_back(two);
+    }
+    std::map<std::string, int> seen;
+    for (const Mesh& mesh : meshes) {
+        ASSERT_EQ(validate_manifold(mesh), "");
+        ProgressiveMesh pm(mesh, SurfaceKind::general);
+        for (int step = 0; step < 60 && pm.face_count() > 2; ++step) {
+            // every directed edge of the current mesh
+            std::vector<std::pair<uint32_t, uint32_t>> edges;
+            for (uint32_t t = 0; t < pm.original().triangles.size(); ++t)
+                if (pm.is_alive(t)) {
+                    const Triangle c = pm.current_triangle(t);
+                    for (int i = 0; i < 3; ++i) edges.push_back({c[i], c[(i + 1) % 3]}), edges.push_back({c[(i + 1) % 3], c[i]});
+                }
+            std::vector<std::pair<uint32_t, uint32_t>> legal;
+            for (const auto& [a, b] : edges) {
+                const std::string why = pm.why_not_collapse(a, b);
+                if (why == "" || why == "flips triangle" || fan_fault(why)) {
+                    EXPECT_EQ(result_ok(pm, a, b), !fan_fault(why)) << a << " -> " << b << ": '" << why << "'";
+                    ++seen[why];
+                }
+                if (why.empty()) legal.push_back({a, b});
+            }
+            if (legal.empty()) break;
+            const auto [a, b] = legal[rng() % legal.size()];
+            ASSERT_NE(pm.collapse(a, b), kNone);
+            ASSERT_EQ(validate_manifold(pm.current_mesh()), "");
+        }
+    }
+    // both faults and legal collapses occurred
+    EXPECT_GT(seen["non-manifold vertex"], 0);
+    EXPECT_GT(seen["duplicate face"], 0);
+    EXPECT_GT(seen[""], 0);
 }
 
 // A terrain border may lose a post when every original border post between the new border edge's
