@@ -33,11 +33,8 @@ namespace {
 constexpr double kAreaEps = 1e-9;
 constexpr size_t kTxBudget = 1u << 16;  // expansion attempts per force_expand call
 
-uint32_t size_class(uint32_t cap) {
-    uint32_t k = 0;
-    while ((4u << k) < cap) ++k;
-    return k;
-}
+// k with 4 << k the smallest block of at least cap entries
+uint32_t size_class(uint32_t cap) { return cap <= 4 ? 0 : uint32_t(32 - __builtin_clz(cap - 1)) - 2; }
 
 XYBox point_box(Vec3 p) { return {p.x, p.y, p.x, p.y}; }
 XYBox box_union(const XYBox& a, const XYBox& b) {

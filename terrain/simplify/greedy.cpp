@@ -90,6 +90,7 @@ public:
                 kept_star_.resize(star.size());  // a few ids: a loop, not a call to memmove
                 for (size_t i = 0; i < star.size(); ++i) kept_star_[i] = star[i];
             }
+            cost_.prefetch(e.to);  // the model's collapsed() reads it: its miss overlaps the check
             const uint32_t node = pm_.collapse(e.from, e.to);  // checks legality once; kNone = refused
             if (node == kNone) {
                 refuse(e, 0);
