@@ -108,9 +108,9 @@ void ProgressiveMesh::reserve_nodes(size_t n) {
 
 // The per-node flags and star references take the whole reserved capacity at once (entries past
 // the last node read as invisible, starless and unflagged): grown by one entry per collapse, their
-// five resizes were 4 % of a QEM run's instructions on the bunny.
+// five resizes cost about 3 % of a QEM run's instructions on the bunny.
 void ProgressiveMesh::grow_node_arrays(size_t n) {
-    if (visible_.size() >= n) return;
+    if (std::min({visible_.size(), vis_pos_.size(), stars_.size(), err_valid_.size(), forced_.size()}) >= n) return;
     reserve_nodes(n);
     const size_t to = std::max(n, nodes_.capacity());
     visible_.resize(to, 0);
