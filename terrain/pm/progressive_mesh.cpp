@@ -429,8 +429,8 @@ bool ProgressiveMesh::is_original_shape(uint32_t t, const std::array<uint32_t, 3
     return leaf_of(after[0]) == o[0] && leaf_of(after[1]) == o[1] && leaf_of(after[2]) == o[2];
 }
 
-// Edge-manifold and duplicate test around `centre` over the scratch triangles `tris` (indices
-// into scratch_, each holding centre): each directed edge centre->x and x->centre at most once,
+// A split's edge-manifold and duplicate test around one child `centre` over the scratch triangles
+// `tris` (indices into scratch_, each holding centre): each directed edge centre->x and x->centre at most once,
 // and the two triangles on an edge centre-x must not share their third corner (that would be the
 // same face twice). links = (#neighbours - #triangles): 0 for a closed fan, 1 for one open fan,
 // more for a split fan. `fan` receives the table of this fan's neighbours and their count;
@@ -441,7 +441,7 @@ bool ProgressiveMesh::is_original_shape(uint32_t t, const std::array<uint32_t, 3
 // The neighbours go to a small open-addressing table in fan_slots_, not to per-node marks: a fan
 // has a handful of neighbours and its table stays in L1, where the marks of ns_ (one entry per
 // node) miss the cache on nearly every neighbour of an expansion.
-const char* ProgressiveMesh::check_fan(uint32_t centre, std::span<const uint32_t> tris, int& links, FanCount* fan,
+const char* ProgressiveMesh::check_fan(uint32_t centre, std::span<const uint32_t> tris, int& links, FanCount& fan,
                                        const FanCount* prev) const {
     uint32_t bits = 4;  // at least four slots per triangle: each gives at most two neighbours
     while ((1u << bits) < 4 * tris.size()) ++bits;
@@ -480,7 +480,7 @@ const char* ProgressiveMesh::check_fan(uint32_t centre, std::span<const uint32_t
         if (why) break;
     }
     links = nverts - ntris;
-    if (fan) *fan = {base, bits, nverts, shared};
+    fan = {base, bits, nverts, shared};
     return why;
 }
 
@@ -790,8 +790,8 @@ const char* ProgressiveMesh::check_expand(uint32_t p, std::vector<uint32_t>* blo
     int la = 0, lb = 0;
     FanCount fa, fb;
     const std::span<const uint32_t> tris_a(fan_tris_.data(), to_a + nside), tris_b(fan_tris_.data() + nmax, nstar - to_a + nside);
-    why = check_fan(a, tris_a, la, &fa, nullptr);
-    if (!why) why = check_fan(b, tris_b, lb, &fb, &fa);
+    why = check_fan(a, tris_a, la, fa, nullptr);
+    if (!why) why = check_fan(b, tris_b, lb, fb, &fa);
     if (!why) {
         // links of p before = #neighbours - #triangles. Its neighbours are the two fans' union
         // without a and b (each in the other's fan) and without a relevant vertex that is no corner

@@ -243,8 +243,8 @@ private:
     struct FanSlot {
         uint32_t v = kNone, out3 = kNone, in3 = kNone;  // a neighbour; third corners on edges centre->v, v->centre
     };
-    const char* check_fan(uint32_t centre, std::span<const uint32_t> tris, int& links, FanCount* fan = nullptr,
-                          const FanCount* prev = nullptr) const;
+    const char* check_fan(uint32_t centre, std::span<const uint32_t> tris, int& links, FanCount& fan,
+                          const FanCount* prev) const;
     bool fan_holds(const FanCount& fan, uint32_t x) const;
     static uint32_t fan_hash(uint32_t x, uint32_t bits) { return (x * 0x9E3779B1u) >> (32 - bits); }
     bool triangle_ok(uint32_t t, const std::array<uint32_t, 3>& after, const std::array<uint32_t, 3>* before) const;

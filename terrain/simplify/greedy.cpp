@@ -104,7 +104,7 @@ public:
             unblock(e.from);
             unblock(e.to);
             cost_.collapsed(pm_, node, e.from, e.to);
-            after_collapse(node, e.to);
+            after_collapse(node);
         }
         r.output_faces = pm_.face_count();
         r.exact = r.output_faces == target;
@@ -196,22 +196,22 @@ private:
         if (best.from == kNone || before(c, best)) best = c;
     }
 
-    // Around the new node (made by collapsing onto `kept`): its own best, and each neighbour's,
-    // which changes only by the new edge to the node, unless a refusal of it is lifted (its one-ring
-    // changed), which needs its whole one-ring again.
+    // Around the new node (made by collapsing onto `kept`, whose old star is kept_star_): its own
+    // best, and each neighbour's, which changes only by the new edge to the node, unless a refusal
+    // of it is lifted (its one-ring changed), which needs its whole one-ring again.
     //
     // A neighbour n of `kept` had n -> kept, and n's entry was at most that (not refused). With a
     // cost that sees the target's position only (CollapseCost::by_target_position), n -> node costs
-    // the same, and the node's id is higher, so it cannot come before n's entry: its cost is not
-    // even asked for. This spares the neighbours' own data (QEM: their quadrics) for all but the
-    // moved node's neighbours.
-    void after_collapse(uint32_t node, uint32_t kept) {
+    // the same, and the node's id is higher (a collapse's node is the newest), so it cannot come
+    // before n's entry: its cost is not even asked for. This spares the neighbours' own data (QEM:
+    // their quadrics) for all but the moved node's neighbours.
+    void after_collapse(uint32_t node) {
         pm_.neighbours(node, ring_);
         const size_t k = ring_.size();
         // kept's old one-ring: the corners of its old star's triangles other than the node, now
         // (kept renamed to the node) or as they were when the collapse removed them (with kept)
         size_t nk = 0;
-        if (by_position_ && node > kept) {
+        if (by_position_) {
             if (kept_ring_.size() < 3 * kept_star_.size()) kept_ring_.resize(3 * kept_star_.size());
             for (uint32_t t : kept_star_)
                 for (uint32_t c : pm_.current_triangle(t))
