@@ -508,13 +508,16 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
     const uint32_t sa = next_stamp();
     size_t na = 0;  // distinct neighbours of `from`
     int ne = 0;
+    // each triangle brings at most two new neighbours
+    if (ring_a_.size() < 2 * sf.size()) ring_a_.resize(2 * sf.size());
+    if (ring_b_.size() < 2 * st.size()) ring_b_.resize(2 * st.size());
     for (uint32_t t : sf) {
         const auto& cc = cur_[t];
         bool has_to = false;
         uint32_t third = kNone;
         for (uint32_t c : cc)
             if (c != from) {
-                if (ns_[c].mark_a != sa) ns_[c].mark_a = sa, ns_[c].cnt_a = 0, ++na;
+                if (ns_[c].mark_a != sa) ns_[c].mark_a = sa, ns_[c].cnt_a = 0, ring_a_[na++] = c;
                 if (ns_[c].cnt_a < 255) ++ns_[c].cnt_a;
                 if (c == to) has_to = true;
                 else third = c;
@@ -537,12 +540,13 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
         for (uint32_t c : cur_[t])
             if (c != to) {
                 if (ns_[c].mark_b != sb) {
-                    ns_[c].mark_b = sb, ns_[c].cnt_b = 0, ++nb;
+                    ns_[c].mark_b = sb, ns_[c].cnt_b = 0, ring_b_[nb++] = c;
                     if (c != from && ns_[c].mark_a == sa) ++common;
                 }
                 if (ns_[c].cnt_b < 255) ++ns_[c].cnt_b;
             }
     if (common != ne) return "link condition";
+    ring_na_ = uint32_t(na), ring_nb_ = uint32_t(nb), ring_sb_ = sb;
     // Every edge lies on one or two triangles (the input is validated, every operation checks its
     // fans), so a star's neighbours number its triangles plus half its single-triangle edges: a
     // vertex has a border edge exactly when it has more neighbours than triangles.
@@ -977,8 +981,27 @@ void ProgressiveMesh::leaves_in(const XYBox& region, std::vector<uint32_t>& out)
         }
 }
 
-uint32_t ProgressiveMesh::collapse(uint32_t from, uint32_t to) {
+void ProgressiveMesh::collapse_ring(uint32_t from, uint32_t to, CollapseRing& ring) const {
+    ring.nodes.clear();
+    // A third corner on no triangle but its edge triangle leaves the ring (as counted in
+    // check_collapse); every other neighbour of from or to is on a triangle that stays.
+    const auto alone = [&](uint32_t c) {
+        return (c == e_third_[0] || c == e_third_[1]) && ns_[c].cnt_a == 1 && ns_[c].cnt_b == 1;
+    };
+    for (uint32_t i = 0; i < ring_nb_; ++i) {
+        const uint32_t c = ring_b_[i];
+        if (c != from && !alone(c)) ring.nodes.push_back(c);
+    }
+    ring.kept = ring.nodes.size();
+    for (uint32_t i = 0; i < ring_na_; ++i) {
+        const uint32_t c = ring_a_[i];
+        if (c != to && ns_[c].mark_b != ring_sb_) ring.nodes.push_back(c);
+    }
+}
+
+uint32_t ProgressiveMesh::collapse(uint32_t from, uint32_t to, CollapseRing* ring) {
     if (check_collapse(from, to, kNone, true, true)) return kNone;
+    if (ring) collapse_ring(from, to, *ring);
     const uint32_t q = uint32_t(nodes_.size());
     apply_collapse(from, to, q);
     return q;

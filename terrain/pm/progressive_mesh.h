@@ -63,6 +63,16 @@ struct CollapseNode {
     XYBox leaf_box{};                            // xy bounds of the tree's leaves (for region queries)
 };
 
+// The one-ring of the node a collapse made, by where each neighbour came from: nodes[0, kept)
+// were neighbours of `to` before (their edge to the node is their old edge to `to`), the rest were
+// neighbours of `from` only (their edge to the node is new). A caller that updates per-neighbour
+// data (a greedy simplifier's candidates) gets it from the collapse check's own walks over the two
+// stars instead of walking the new star again.
+struct CollapseRing {
+    std::vector<uint32_t> nodes;
+    size_t kept = 0;
+};
+
 class ProgressiveMesh {
 public:
     ProgressiveMesh(Mesh original, SurfaceKind kind);
@@ -124,8 +134,9 @@ public:
     // --- operations. why_not_* return "" when the operation is legal, else the reason.
     std::string why_not_collapse(uint32_t from, uint32_t to) const;
     // Half-edge collapse: `from` moves onto `to` (the new node carries `to`'s position). Returns the
-    // new node id, or kNone (and changes nothing) when illegal.
-    uint32_t collapse(uint32_t from, uint32_t to);
+    // new node id, or kNone (and changes nothing) when illegal. With `ring`, a legal collapse also
+    // gives the new node's one-ring as the check found it (see CollapseRing).
+    uint32_t collapse(uint32_t from, uint32_t to, CollapseRing* ring = nullptr);
     std::string why_not_expand(uint32_t node) const;
     // Vertex split of a visible collapse point; false (and nothing changed) when illegal. General
     // meshes: a revived side triangle must face the way it did when the collapse was recorded (see
@@ -251,6 +262,8 @@ private:
     bool normal_ok(uint32_t t, const std::array<uint32_t, 3>& after, Vec3 reference) const;
     bool is_original_shape(uint32_t t, const std::array<uint32_t, 3>& after) const;  // its corners carry t's
     void apply_collapse(uint32_t from, uint32_t to, uint32_t q);
+    // After a legal check_collapse(from, to): the new node's one-ring from the check's walks.
+    void collapse_ring(uint32_t from, uint32_t to, CollapseRing& ring) const;
     void apply_expand(uint32_t p);
     bool expand_transaction(uint32_t node);
     size_t coarsen_transaction(const std::vector<uint32_t>& candidates, const XYBox& region, double limit);
@@ -317,6 +330,10 @@ private:
     mutable uint32_t stamp_ = 0;
     mutable uint32_t q_id_ = kNone, q_leaf_ = kNone;  // the not-yet-created collapse node during a check
     mutable std::array<uint32_t, 2> e_tris_{kNone, kNone}, e_third_{kNone, kNone};
+    // check_collapse's one-rings of from (ring_a_) and to (ring_b_), in the order first seen, with
+    // their sizes and the stamp of to's marks in ns_ (for collapse_ring)
+    mutable std::vector<uint32_t> ring_a_, ring_b_;
+    mutable uint32_t ring_na_ = 0, ring_nb_ = 0, ring_sb_ = 0;
     mutable std::array<uint32_t, 2> split_size_{0, 0};  // star sizes of the children after the split under check
     size_t expand_ops_ = 0, collapse_ops_ = 0;
     // the newest node (kNone: none since the last renumbering) and its children's parents before

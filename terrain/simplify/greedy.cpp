@@ -85,13 +85,8 @@ public:
                 continue;
             }
             const size_t faces_before = pm_.face_count();
-            if (by_position_) {  // for after_collapse; the collapse check reads the same star next
-                const auto star = pm_.star(e.to);
-                kept_star_.resize(star.size());  // a few ids: a loop, not a call to memmove
-                for (size_t i = 0; i < star.size(); ++i) kept_star_[i] = star[i];
-            }
             cost_.prefetch(e.to);  // the model's collapsed() reads it: its miss overlaps the check
-            const uint32_t node = pm_.collapse(e.from, e.to);  // checks legality once; kNone = refused
+            const uint32_t node = pm_.collapse(e.from, e.to, &collapsed_ring_);  // checks legality once; kNone = refused
             if (node == kNone) {
                 refuse(e, 0);
                 continue;
@@ -151,9 +146,8 @@ private:
     }
 
     // v's best over its whole one-ring (not blocked), into the heap; out of it when there is none.
-    // Its own buffers: after_collapse calls it while walking ring_.
     void evaluate(uint32_t v) {
-        const Entry best = best_outgoing(v, ring2_, costs2_);
+        const Entry best = best_outgoing(v);
         if (best.from == kNone)
             remove(v);
         else
@@ -169,14 +163,14 @@ private:
 
     // v's cheapest collapse onto a neighbour that has not refused it (from = kNone: none). All of
     // v's costs in one call: a model reads v's own data once (QEM: its 88-byte quadric).
-    Entry best_outgoing(uint32_t v, std::vector<uint32_t>& ring, std::vector<double>& costs) {
-        pm_.neighbours(v, ring);
-        costs.resize(ring.size());
-        cost_.costs_from(pm_, v, ring.data(), ring.size(), costs.data());
+    Entry best_outgoing(uint32_t v) {
+        pm_.neighbours(v, ring_);
+        costs_.resize(ring_.size());
+        cost_.costs_from(pm_, v, ring_.data(), ring_.size(), costs_.data());
         Entry best{0, kNone, kNone};
         const bool refused = node_[v].refused;
-        for (size_t i = 0; i < ring.size(); ++i)
-            if (!refused || !is_blocked(v, ring[i])) offer(best, {static_cast<float>(costs[i]), v, ring[i]});
+        for (size_t i = 0; i < ring_.size(); ++i)
+            if (!refused || !is_blocked(v, ring_[i])) offer(best, {static_cast<float>(costs_[i]), v, ring_[i]});
         return best;
     }
 
@@ -186,7 +180,7 @@ private:
         heap_.clear();
         for (uint32_t v = 0; v < node_.size(); ++v) unblock(v);
         for (uint32_t v : pm_.visible_nodes()) {
-            const Entry best = best_outgoing(v, ring_, costs_);
+            const Entry best = best_outgoing(v);
             if (best.from != kNone) heap_.push_back(best);
         }
         std::make_heap(heap_.begin(), heap_.end(), [](const Entry& a, const Entry& b) { return before(b, a); });
@@ -196,41 +190,27 @@ private:
         if (best.from == kNone || before(c, best)) best = c;
     }
 
-    // Around the new node (made by collapsing onto `kept`, whose old star is kept_star_): its own
-    // best, and each neighbour's, which changes only by the new edge to the node, unless a refusal
-    // of it is lifted (its one-ring changed), which needs its whole one-ring again.
+    // Around the new node (its one-ring from the collapse, collapsed_ring_): its own best, and each
+    // neighbour's, which changes only by the new edge to the node, unless a refusal of it is lifted
+    // (its one-ring changed), which needs its whole one-ring again.
     //
-    // A neighbour n of `kept` had n -> kept, and n's entry was at most that (not refused). With a
-    // cost that sees the target's position only (CollapseCost::by_target_position), n -> node costs
-    // the same, and the node's id is higher (a collapse's node is the newest), so it cannot come
-    // before n's entry: its cost is not even asked for. This spares the neighbours' own data (QEM:
-    // their quadrics) for all but the moved node's neighbours.
+    // A neighbour n of the kept node (the ring's first `kept`) had n -> kept, and n's entry was at
+    // most that (not refused). With a cost that sees the target's position only
+    // (CollapseCost::by_target_position), n -> node costs the same, and the node's id is higher (a
+    // collapse's node is the newest), so it cannot come before n's entry: its cost is not even
+    // asked for. This spares the neighbours' own data (QEM: their quadrics) for all but the moved
+    // node's neighbours (the rest of the ring).
     void after_collapse(uint32_t node) {
-        pm_.neighbours(node, ring_);
-        const size_t k = ring_.size();
-        // kept's old one-ring: the corners of its old star's triangles other than the node, now
-        // (kept renamed to the node) or as they were when the collapse removed them (with kept)
-        size_t nk = 0;
-        if (by_position_) {
-            if (kept_ring_.size() < 3 * kept_star_.size()) kept_ring_.resize(3 * kept_star_.size());
-            for (uint32_t t : kept_star_)
-                for (uint32_t c : pm_.current_triangle(t))
-                    if (c != node) kept_ring_[nk++] = c;
-        }
-        had_kept_.resize(k);
-        const uint32_t* kr = kept_ring_.data();
-        for (size_t i = 0; i < k; ++i) {
-            const uint32_t n = ring_[i];
-            had_kept_[i] = std::find(kr, kr + nk, n) != kr + nk;
-            if (!had_kept_[i]) cost_.prefetch(n);
-        }
+        const std::vector<uint32_t>& ring = collapsed_ring_.nodes;
+        const size_t k = ring.size();
+        for (size_t i = collapsed_ring_.kept; i < k; ++i) cost_.prefetch(ring[i]);
         costs_.resize(k);
-        cost_.costs_from(pm_, node, ring_.data(), k, costs_.data());
+        cost_.costs_from(pm_, node, ring.data(), k, costs_.data());
         Entry best{0, kNone, kNone};
-        for (size_t i = 0; i < k; ++i) offer(best, {static_cast<float>(costs_[i]), node, ring_[i]});
+        for (size_t i = 0; i < k; ++i) offer(best, {static_cast<float>(costs_[i]), node, ring[i]});
         if (best.from != kNone) set(node, best);
-        for (size_t i = 0; i < ring_.size(); ++i) {
-            const uint32_t n = ring_[i];
+        for (size_t i = 0; i < k; ++i) {
+            const uint32_t n = ring[i];
             // n's heap slot and its refusal count share a cache line: the refusal lists themselves
             // (rare) are read only when there are some.
             const NodeState st = node_[n];
@@ -246,7 +226,8 @@ private:
                 evaluate(n);
                 continue;
             }
-            if (had_kept_[i] && !node_[n].refused) continue;  // (an end-game refusal of n -> kept may remain)
+            // (an end-game refusal of n -> kept may remain)
+            if (by_position_ && i < collapsed_ring_.kept && !node_[n].refused) continue;
             // A best that pointed at one of the two collapsed nodes stays, a lower bound of n's true best
             // (its other candidates are unchanged), until it comes to the top, where the node is
             // evaluated again. Over half of such nodes are collapsed away before that (bunny at
@@ -316,11 +297,9 @@ private:
     std::vector<NodeState> node_;
     std::vector<std::vector<uint32_t>> blocked_;  // by node: targets refused (see kEndGame)
     const bool by_position_;  // the cost model's by_target_position()
-    std::vector<uint32_t> ring_, ring2_;  // a node's one-ring (ring2_: evaluate's, see there)
-    std::vector<double> costs_, costs2_;  // costs_[i]: from the ring's node to ring_[i]; costs2_ for ring2_
-    std::vector<uint32_t> kept_star_;     // the kept node's star before the collapse (when by_position_)
-    std::vector<uint32_t> kept_ring_;     // after_collapse: the kept node's old one-ring (a buffer that only grows)
-    std::vector<uint8_t> had_kept_;       // after_collapse: ring_[i] is in the kept node's old one-ring
+    std::vector<uint32_t> ring_;   // a node's one-ring (best_outgoing)
+    std::vector<double> costs_;    // costs_[i]: from the ring's node to its i-th neighbour
+    CollapseRing collapsed_ring_;         // the last collapse's new node's one-ring (pm_.collapse gives it)
     std::vector<uint32_t> border_nodes_;  // nodes made by border collapses, in order
 };
 

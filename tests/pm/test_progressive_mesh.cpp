@@ -77,6 +77,16 @@ Mesh grid(int n) {
     return m;
 }
 
+// grid(n) with each triangle removed with chance 1/one_in: holes, borders and pinched vertices.
+Mesh holed_grid(int n, int one_in, std::mt19937_64& rng) {
+    Mesh g = grid(n);
+    std::vector<Triangle> kept;
+    for (const Triangle& t : g.triangles)
+        if (rng() % one_in != 0) kept.push_back(t);
+    g.triangles = kept;
+    return g;
+}
+
 Triangle canonical(Triangle t) {  // rotation with the smallest index first: keeps orientation
     const int i = int(std::min_element(t.begin(), t.end()) - t.begin());
     return {t[i], t[(i + 1) % 3], t[(i + 2) % 3]};
@@ -443,14 +453,7 @@ TEST(ProgressiveMesh, CollapseFanCheckAgreesWithTheResultingMesh) {
     };
     std::vector<Mesh> meshes;
     std::mt19937_64 rng(11);
-    for (int k = 0; k < 6; ++k) {
-        Mesh g = grid(9);
-        std::vector<Triangle> kept;
-        for (const Triangle& t : g.triangles)
-            if (rng() % 5 != 0) kept.push_back(t);
-        g.triangles = kept;
-        meshes.push_back(g);
-    }
+    for (int k = 0; k < 6; ++k) meshes.push_back(holed_grid(9, 5, rng));
     {
         Mesh two;  // tetrahedra sharing vertex 0
         two.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {-1, 0, 0}, {0, -1, 0}, {0, 0, -1}};
@@ -488,6 +491,54 @@ TEST(ProgressiveMesh, CollapseFanCheckAgreesWithTheResultingMesh) {
     EXPECT_GT(seen["non-manifold vertex"], 0);
     EXPECT_GT(seen["duplicate face"], 0);
     EXPECT_GT(seen[""], 0);
+}
+
+// collapse(from, to, &ring) gives the new node's one-ring from the check's walks: exactly what
+// neighbours(node) finds, each neighbour once, the first `kept` from to's old one-ring and the rest
+// from from's alone. Random legal collapses on meshes with holes and pinched vertices (grids with
+// random triangles removed, both surface kinds: terrain adds the border rule) and on the cow.
+TEST(ProgressiveMesh, CollapseRingIsTheNewNodesOneRing) {
+    std::vector<std::pair<Mesh, SurfaceKind>> cases;
+    std::mt19937_64 rng(5);
+    for (int k = 0; k < 6; ++k) cases.push_back({holed_grid(12, 6, rng), k % 2 ? SurfaceKind::terrain : SurfaceKind::general});
+    cases.push_back({read_mesh(TERRAIN_TEST_DATA "/cgal_cow.off"), SurfaceKind::general});
+    size_t checked = 0, kept_total = 0, moved_total = 0, shrunk = 0;
+    for (const auto& [mesh, kind] : cases) {
+        ProgressiveMesh pm(mesh, kind);
+        std::vector<uint32_t> ring_to, ring_from, now;
+        CollapseRing ring;
+        for (int step = 0; step < 1500 && pm.face_count() > 4; ++step) {
+            const auto& vis = pm.visible_nodes();
+            const uint32_t from = vis[rng() % vis.size()];
+            pm.neighbours(from, ring_from);
+            if (ring_from.empty()) continue;
+            const uint32_t to = ring_from[rng() % ring_from.size()];
+            pm.neighbours(to, ring_to);
+            const size_t before = ring_from.size() + ring_to.size(), faces = pm.face_count();
+            const uint32_t node = pm.collapse(from, to, &ring);
+            if (node == kNone) continue;
+            pm.neighbours(node, now);
+            ASSERT_LE(ring.kept, ring.nodes.size());
+            EXPECT_EQ(std::set<uint32_t>(ring.nodes.begin(), ring.nodes.end()), std::set<uint32_t>(now.begin(), now.end()));
+            EXPECT_EQ(ring.nodes.size(), now.size());  // no neighbour twice
+            const std::set<uint32_t> old_to(ring_to.begin(), ring_to.end());
+            for (size_t i = 0; i < ring.nodes.size(); ++i)
+                EXPECT_EQ(old_to.count(ring.nodes[i]) == 1, i < ring.kept) << "neighbour " << ring.nodes[i];
+            kept_total += ring.kept;
+            moved_total += ring.nodes.size() - ring.kept;
+            // the union of the two rings less from, to and the common neighbours (the third
+            // corners, one per removed face), unless a third corner left the ring
+            const size_t thirds = faces - pm.face_count();
+            EXPECT_LE(ring.nodes.size() + 2 + thirds, before);
+            shrunk += ring.nodes.size() + 2 + thirds < before;
+            ++checked;
+        }
+    }
+    // the walks saw many collapses, with both parts of the ring and third corners that left it
+    EXPECT_GT(checked, 1000u);
+    EXPECT_GT(kept_total, 0u);
+    EXPECT_GT(moved_total, 0u);
+    EXPECT_GT(shrunk, 0u);
 }
 
 // A terrain border may lose a post when every original border post between the new border edge's
