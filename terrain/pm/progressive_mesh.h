@@ -241,6 +241,10 @@ private:
         uint32_t t;
         std::array<uint32_t, 3> c;
         uint8_t kind;  // 0: corner moved, 1: corner renamed only (same position), 2: revived side triangle
+        // Left unset when a check resizes the scratch to its size bound (every entry it keeps it
+        // writes): zeroing them took about 1 % of a QEM run's instructions.
+        ScratchTri() {}
+        ScratchTri(uint32_t t_, std::array<uint32_t, 3> c_, uint8_t kind_) : t(t_), c(c_), kind(kind_) {}
     };
     ProgressiveMesh() = default;
 

@@ -2,6 +2,7 @@
 #include "terrain/simplify/qem.h"
 
 #include <algorithm>
+#include <memory>
 #include <vector>
 
 namespace terrain {
@@ -52,7 +53,7 @@ std::vector<Quadric> vertex_quadrics(const Mesh& mesh, SurfaceKind kind, double 
     for (const Triangle& t : mesh.triangles)
         for (uint8_t k = 0; k < 3; ++k) ++off[std::min(t[k], t[(k + 1) % 3]) + 1];
     for (size_t v = 0; v < n; ++v) off[v + 1] += off[v];
-    std::vector<HalfEdge> edges(off[n]);
+    const std::unique_ptr<HalfEdge[]> edges(new HalfEdge[off[n]]);  // every entry is written: no zeroing
     std::vector<uint32_t> fill(off.begin(), off.end() - 1);
     for (uint32_t f = 0; f < mesh.triangles.size(); ++f) {
         const Triangle& t = mesh.triangles[f];
@@ -69,7 +70,8 @@ std::vector<Quadric> vertex_quadrics(const Mesh& mesh, SurfaceKind kind, double 
             edges[fill[std::min(t[k], t[(k + 1) % 3])]++] = {std::max(t[k], t[(k + 1) % 3]), f, k};
     }
     for (uint32_t lo = 0; lo < n; ++lo) {
-        const auto first = edges.begin() + off[lo], last = edges.begin() + off[lo + 1];
+        HalfEdge* const first = edges.get() + off[lo];
+        HalfEdge* const last = edges.get() + off[lo + 1];
         std::sort(first, last, [](const HalfEdge& a, const HalfEdge& b) { return a.hi < b.hi; });
         for (auto i = first; i != last;) {
             auto j = i + 1;
