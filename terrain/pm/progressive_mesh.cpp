@@ -332,6 +332,7 @@ void ProgressiveMesh::neighbours(uint32_t v, std::vector<uint32_t>& out) const {
     if (v >= nodes_.size() || !visible_[v]) return;
     ensure_scratch(nodes_.size() + 1);
     const uint32_t s = next_stamp();
+    for (uint32_t t : star(v)) __builtin_prefetch(&cur_[t]);  // scattered: their misses overlap
     for (uint32_t t : star(v))
         for (uint32_t c : cur_[t])
             if (c != v && ns_[c].mark_f != s) {
@@ -503,6 +504,14 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
     // the two stars' corners are scattered; their misses overlap when asked for together (as in check_expand)
     for (uint32_t t : sf) __builtin_prefetch(&cur_[t]);
     for (uint32_t t : st) __builtin_prefetch(&cur_[t]);
+    // So do those of what the end of the check and apply_collapse read of the two nodes (records,
+    // parents, places in the visible list): missed there, they took about a tenth of a QEM run's
+    // time on the bunny (sampled).
+    for (uint32_t v : {from, to}) {
+        prefetch_node(v);
+        __builtin_prefetch(&parent_[v]);
+        __builtin_prefetch(&vis_pos_[v]);
+    }
     ensure_scratch(nn + 1);
     // one-ring of `from` with the number of triangles on each edge from-x
     const uint32_t sa = next_stamp();
@@ -531,6 +540,10 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
     }
     if (ne == 0) return "not adjacent";
     if (ne == 1) e_tris_[1] = e_third_[1] = kNone;
+    for (int j = 0; j < ne; ++j) {  // apply_collapse records their position leaves and edits their stars
+        prefetch_node(e_third_[j]);
+        __builtin_prefetch(&stars_[e_third_[j]]);
+    }
     if (ne == 2 && e_third_[0] == e_third_[1]) return "non-manifold edge";
     // link condition: the common neighbours of from and to are exactly the edge's third corners
     const uint32_t sb = next_stamp();
@@ -594,8 +607,11 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
         const bool same = (sd[0] == e_tris_[0] && sd[1] == e_tris_[1]) || (sd[0] == e_tris_[1] && sd[1] == e_tris_[0]);
         if (!same) return "the edge's triangles are not the node's side triangles";
     }
-    for (int j = 0; j < ne; ++j)
-        if (star(e_third_[j]).size() <= 1) return "would isolate a vertex";
+    for (int j = 0; j < ne; ++j) {
+        const auto s3 = star(e_third_[j]);
+        if (s3.size() <= 1) return "would isolate a vertex";
+        __builtin_prefetch(s3.data());  // for star_remove in apply_collapse
+    }
     if (sf.size() + st.size() == size_t(2 * ne)) return "would remove a component";
 
     const uint32_t q = reuse != kNone ? reuse : uint32_t(nn);

@@ -90,6 +90,11 @@ public:
     std::array<uint32_t, 2> relevant(uint32_t id) const { return relevant_[id]; }
     // From the dense copy: one memory read instead of two dependent ones (node, then its leaf).
     Vec3 position(uint32_t node) const { return npos_[node]; }
+    void prefetch_position(uint32_t node) const {  // a hint, before a batch of reads (24 bytes: one or two lines)
+        const char* at = reinterpret_cast<const char*>(&npos_[node]);
+        __builtin_prefetch(at);
+        __builtin_prefetch(at + sizeof(Vec3) - 1);
+    }
     bool is_leaf(uint32_t node) const { return node < orig_.positions.size(); }
 
     // --- the current cut
@@ -352,6 +357,11 @@ private:
     void reserve_nodes(size_t n);
     uint32_t leaf_of(uint32_t c) const { return c == q_id_ ? q_leaf_ : nodes_[c].position_leaf; }
     Vec3 pos_of(uint32_t c) const { return c == q_id_ ? npos_[q_src_] : npos_[c]; }
+    void prefetch_node(uint32_t v) const {  // a 64-byte record: one or two cache lines
+        const char* at = reinterpret_cast<const char*>(&nodes_[v]);
+        __builtin_prefetch(at);
+        __builtin_prefetch(at + sizeof(CollapseNode) - 1);
+    }
     mutable uint32_t q_src_ = 0;  // `to` of the collapse under check (q carries its position)
 };
 

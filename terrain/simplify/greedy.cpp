@@ -86,6 +86,9 @@ public:
             }
             const size_t faces_before = pm_.face_count();
             cost_.prefetch(e.to);  // the model's collapsed() reads it: its miss overlaps the check
+            // so does that of to's heap entry (a random place in a heap larger than the L2), which
+            // remove(e.to) reads after the check
+            if (const uint32_t at = node_[e.to].pos; at != kNone) __builtin_prefetch(&heap_[at]);
             const uint32_t node = pm_.collapse(e.from, e.to, &collapsed_ring_);  // checks legality once; kNone = refused
             if (node == kNone) {
                 refuse(e, 0);

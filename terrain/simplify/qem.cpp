@@ -110,6 +110,7 @@ struct QuadricCost : CollapseCost {
     bool by_target_position() const override { return !options.include_kept_quadric; }
     void costs_from(const ProgressiveMesh& pm, uint32_t from, const uint32_t* to, size_t k, double* out) override {
         if (options.include_kept_quadric) return CollapseCost::costs_from(pm, from, to, k, out);
+        for (size_t i = 0; i < k; ++i) pm.prefetch_position(to[i]);  // scattered: their misses overlap
         const Quadric& own = q[from];
         for (size_t i = 0; i < k; ++i) out[i] = finish(own, own.evaluate(pm.position(to[i])));
     }
