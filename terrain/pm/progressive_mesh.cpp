@@ -540,6 +540,8 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
     }
     if (ne == 0) return "not adjacent";
     if (ne == 1) e_tris_[1] = e_third_[1] = kNone;
+    if (geometry)  // the flip test reads from's neighbours' positions: their misses overlap to's walk
+        for (size_t i = 0; i < na; ++i) prefetch_position(ring_a_[i]);
     for (int j = 0; j < ne; ++j) {  // apply_collapse records their position leaves and edits their stars
         prefetch_node(e_third_[j]);
         __builtin_prefetch(&stars_[e_third_[j]]);

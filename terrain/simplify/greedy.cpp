@@ -85,7 +85,8 @@ public:
                 continue;
             }
             const size_t faces_before = pm_.face_count();
-            cost_.prefetch(e.to);  // the model's collapsed() reads it: its miss overlaps the check
+            cost_.prefetch(e.from);  // the model's collapsed() reads both: their misses overlap the check
+            cost_.prefetch(e.to);
             // so does that of to's heap entry (a random place in a heap larger than the L2), which
             // remove(e.to) reads after the check
             if (const uint32_t at = node_[e.to].pos; at != kNone) __builtin_prefetch(&heap_[at]);
@@ -206,9 +207,13 @@ private:
     void after_collapse(uint32_t node) {
         const std::vector<uint32_t>& ring = collapsed_ring_.nodes;
         const size_t k = ring.size();
+        // the neighbours' states and, once those are in, their heap entries: scattered, read below
+        for (uint32_t n : ring) __builtin_prefetch(&node_[n]);
         for (size_t i = collapsed_ring_.kept; i < k; ++i) cost_.prefetch(ring[i]);
         costs_.resize(k);
         cost_.costs_from(pm_, node, ring.data(), k, costs_.data());
+        for (uint32_t n : ring)
+            if (node_[n].pos != kNone) __builtin_prefetch(&heap_[node_[n].pos]);
         Entry best{0, kNone, kNone};
         for (size_t i = 0; i < k; ++i) offer(best, {static_cast<float>(costs_[i]), node, ring[i]});
         if (best.from != kNone) set(node, best);
