@@ -90,6 +90,10 @@ public:
     std::array<uint32_t, 2> relevant(uint32_t id) const { return relevant_[id]; }
     // From the dense copy: one memory read instead of two dependent ones (node, then its leaf).
     Vec3 position(uint32_t node) const { return npos_[node]; }
+    // Hints for a caller that knows whose star it reads soon: the star's reference, then (once
+    // that is in) its list of triangles.
+    void prefetch_star_ref(uint32_t node) const { __builtin_prefetch(&stars_[node]); }
+    void prefetch_star_list(uint32_t node) const { __builtin_prefetch(pool_.data() + stars_[node].off); }
     void prefetch_position(uint32_t node) const {  // a hint, before a batch of reads (24 bytes: one or two lines)
         const char* at = reinterpret_cast<const char*>(&npos_[node]);
         __builtin_prefetch(at);

@@ -73,6 +73,13 @@ public:
                 continue;
             }
             const Entry e = heap_[0];
+            // The next top is one of the root's two children four times in five (QEM, bunny): their
+            // stars' references now, their lists after this collapse's check, so that the next
+            // check's walks start in cache.
+            uint32_t next[4];
+            int nnext = 0;
+            for (uint32_t c = 1; c <= 2 && c < heap_.size(); ++c)
+                for (uint32_t v : {heap_[c].from, heap_[c].to}) pm_.prefetch_star_ref(next[nnext++] = v);
             if (!pm_.is_visible(e.to)) {  // a best left behind by a collapse (see after_collapse)
                 evaluate(e.from);
                 continue;
@@ -91,6 +98,7 @@ public:
             // remove(e.to) reads after the check
             if (const uint32_t at = node_[e.to].pos; at != kNone) __builtin_prefetch(&heap_[at]);
             const uint32_t node = pm_.collapse(e.from, e.to, &collapsed_ring_);  // checks legality once; kNone = refused
+            for (int i = 0; i < nnext; ++i) pm_.prefetch_star_list(next[i]);
             if (node == kNone) {
                 refuse(e, 0);
                 continue;
