@@ -78,8 +78,10 @@ public:
             // check's walks start in cache.
             uint32_t next[4];
             int nnext = 0;
-            for (uint32_t c = 1; c <= 2 && c < heap_.size(); ++c)
+            for (uint32_t c = 1; c <= 2 && c < heap_.size(); ++c) {
                 for (uint32_t v : {heap_[c].from, heap_[c].to}) pm_.prefetch_star_ref(next[nnext++] = v);
+                cost_.prefetch(heap_[c].from);  // read by its next evaluation or its collapse
+            }
             if (!pm_.is_visible(e.to)) {  // a best left behind by a collapse (see after_collapse)
                 evaluate(e.from);
                 continue;
