@@ -16,12 +16,6 @@ struct Entry {
     uint32_t from, to;
 };
 
-// Cheapest first; ties: lower kept id, then lower moved id.
-bool before(const Entry& a, const Entry& b) {
-    if (a.cost != b.cost) return a.cost < b.cost;
-    if (a.to != b.to) return a.to < b.to;
-    return a.from < b.from;
-}
 
 // A refused target stays refused until the moving node's one-ring changes; a target skipped by
 // the end-game rule (kEndGame set) until the next full rescan.
@@ -113,7 +107,7 @@ public:
             unblock(e.from);
             unblock(e.to);
             cost_.collapsed(pm_, node, e.from, e.to);
-            after_collapse(node);
+            after_collapse(node, e.to);
         }
         r.output_faces = pm_.face_count();
         r.exact = r.output_faces == target;
@@ -131,6 +125,16 @@ public:
     }
 
 private:
+    // Cheapest first; ties: the lower moved id, then (among one node's own candidates) the target
+    // whose position leaf is lower. A leaf, not the target's id: a collapse renames the kept node
+    // but keeps its leaf, so an entry onto it keeps its key under the new name (after_collapse).
+    // Heap entries differ in `from`, so only a node's own candidates ever read a leaf.
+    bool before(const Entry& a, const Entry& b) const {
+        if (a.cost != b.cost) return a.cost < b.cost;
+        if (a.from != b.from) return a.from < b.from;
+        return pm_.node(a.to).position_leaf < pm_.node(b.to).position_leaf;
+    }
+
     bool has_border() {
         for (uint32_t v : pm_.visible_nodes())
             if (pm_.is_boundary(v)) return true;
@@ -197,10 +201,10 @@ private:
             const Entry best = best_outgoing(v);
             if (best.from != kNone) heap_.push_back(best);
         }
-        std::make_heap(heap_.begin(), heap_.end(), [](const Entry& a, const Entry& b) { return before(b, a); });
+        std::make_heap(heap_.begin(), heap_.end(), [this](const Entry& a, const Entry& b) { return before(b, a); });
         for (uint32_t i = 0; i < heap_.size(); ++i) node_[heap_[i].from].pos = i;
     }
-    static void offer(Entry& best, const Entry& c) {
+    void offer(Entry& best, const Entry& c) const {
         if (best.from == kNone || before(c, best)) best = c;
     }
 
@@ -208,13 +212,15 @@ private:
     // neighbour's, which changes only by the new edge to the node, unless a refusal of it is lifted
     // (its one-ring changed), which needs its whole one-ring again.
     //
-    // A neighbour n of the kept node (the ring's first `kept`) had n -> kept, and n's entry was at
-    // most that (not refused). With a cost that sees the target's position only
-    // (CollapseCost::by_target_position), n -> node costs the same, and the node's id is higher (a
-    // collapse's node is the newest), so it cannot come before n's entry: its cost is not even
-    // asked for. This spares the neighbours' own data (QEM: their quadrics) for all but the moved
-    // node's neighbours (the rest of the ring).
-    void after_collapse(uint32_t node) {
+    // A neighbour n of the kept node (the ring's first `kept`) had n -> kept_node, and n's entry
+    // was at most that (not refused). With a cost that sees the target's position only
+    // (CollapseCost::by_target_position), n -> node costs the same, and its key is the same (the
+    // node carries kept_node's position leaf), so it cannot come before n's entry: its cost is not
+    // even asked for, and an entry onto kept_node is renamed onto the node in place, still n's best
+    // (on the bunny, half of the entries left pointing at a collapsed node were such; each cost a
+    // walk of n's one-ring when it came to the top). This spares the neighbours' own data (QEM:
+    // their quadrics) for all but the moved node's neighbours (the rest of the ring).
+    void after_collapse(uint32_t node, uint32_t kept_node) {
         const std::vector<uint32_t>& ring = collapsed_ring_.nodes;
         const size_t k = ring.size();
         // the neighbours' states and, once those are in, their heap entries: scattered, read below
@@ -244,12 +250,16 @@ private:
                 evaluate(n);
                 continue;
             }
-            // (an end-game refusal of n -> kept may remain)
-            if (by_position_ && i < collapsed_ring_.kept && !node_[n].refused) continue;
-            // A best that pointed at one of the two collapsed nodes stays, a lower bound of n's true best
-            // (its other candidates are unchanged), until it comes to the top, where the node is
-            // evaluated again. Over half of such nodes are collapsed away before that (bunny at
-            // 1,000 faces: 21.7 k of some 47 k come to the top), and their one-ring is not walked.
+            // (an end-game refusal of n -> kept_node may remain)
+            if (by_position_ && i < collapsed_ring_.kept && !node_[n].refused) {
+                if (heap_[at].to == kept_node) heap_[at].to = node;
+                continue;
+            }
+            // A best that pointed at the moved node (or, for n with refusals, the kept one) stays, a
+            // lower bound of n's true best (its other candidates are unchanged), until it comes to
+            // the top, where the node is evaluated again; many such nodes are collapsed away before
+            // that, and their one-ring is not walked (bunny at 1,000 faces: 11.5 k come to the top,
+            // 21.7 k before entries onto the kept node were renamed).
             const Entry c{static_cast<float>(cost_.cost(pm_, n, node)), n, node};
             if (before(c, heap_[at])) set(n, c);
         }
@@ -315,8 +325,8 @@ private:
     std::vector<NodeState> node_;
     std::vector<std::vector<uint32_t>> blocked_;  // by node: targets refused (see kEndGame)
     const bool by_position_;  // the cost model's by_target_position()
-    std::vector<uint32_t> ring_;   // a node's one-ring (best_outgoing)
-    std::vector<double> costs_;    // costs_[i]: from the ring's node to its i-th neighbour
+    std::vector<uint32_t> ring_;          // a node's one-ring (best_outgoing)
+    std::vector<double> costs_;           // costs_[i]: from the ring's node to its i-th neighbour
     CollapseRing collapsed_ring_;         // the last collapse's new node's one-ring (pm_.collapse gives it)
     std::vector<uint32_t> border_nodes_;  // nodes made by border collapses, in order
 };

@@ -52,12 +52,13 @@ struct CollapseCost {
 };
 
 // The shared driver: collapses the cheapest legal directed edge until pm.face_count() == target_faces
-// (or nothing legal is left). Ties are broken by the lower kept id, then the lower moved id, so runs
-// are deterministic.
+// (or nothing legal is left). Ties (equal costs as floats) are broken by the lower moved id, then by
+// the kept node's lower position leaf (the original vertex whose position it carries), so runs are
+// deterministic.
 SimplifyResult greedy_simplify(ProgressiveMesh& pm, size_t target_faces, CollapseCost& cost);
 
 // Shortest edge first. Both directions of an edge cost its length, so the tie rule decides: the
-// endpoint with the LOWER node id is kept when that collapse is legal, else the other one.
+// endpoint with the LOWER node id moves when that collapse is legal, else the other one.
 SimplifyResult simplify_shortest_edge(ProgressiveMesh& pm, size_t target_faces);
 
 }  // namespace terrain

@@ -286,9 +286,9 @@ struct ReferenceRun {
 };
 
 // The driver's rule by brute force: every step scans every directed edge for the cheapest one not
-// refused (float cost, then lower kept id, then lower moved id). A refused edge stays refused until
-// the moving node's one-ring changes; with one face left an interior edge is skipped until the next
-// rescan; with nothing left every refusal is lifted once.
+// refused (float cost, then lower moved id, then the kept node's lower position leaf). A refused
+// edge stays refused until the moving node's one-ring changes; with one face left an interior edge
+// is skipped until the next rescan; with nothing left every refusal is lifted once.
 ReferenceRun reference_greedy(ProgressiveMesh& pm, size_t goal, CollapseCost& cost) {
     ReferenceRun run;
     std::map<uint32_t, std::vector<std::pair<uint32_t, bool>>> refused;  // node -> (target, end game)
@@ -310,7 +310,9 @@ ReferenceRun reference_greedy(ProgressiveMesh& pm, size_t goal, CollapseCost& co
             for (uint32_t n : ring) {
                 if (is_refused(v, n)) continue;
                 const float c = float(cost.cost(pm, v, n));
-                if (!found || c < best || (c == best && (n < bt || (n == bt && v < bf)))) found = true, best = c, bf = v, bt = n;
+                const auto leaf = [&](uint32_t x) { return pm.node(x).position_leaf; };
+                if (!found || c < best || (c == best && (v < bf || (v == bf && leaf(n) < leaf(bt)))))
+                    found = true, best = c, bf = v, bt = n;
             }
         }
         if (!found) {
