@@ -431,9 +431,9 @@ bool ProgressiveMesh::is_original_shape(uint32_t t, const std::array<uint32_t, 3
 }
 
 // A split's edge-manifold and duplicate test around one child `centre` over the scratch triangles
-// `tris` (indices into scratch_, each holding centre): each directed edge centre->x and x->centre at most once,
-// and the two triangles on an edge centre-x must not share their third corner (that would be the
-// same face twice). links = (#neighbours - #triangles): 0 for a closed fan, 1 for one open fan,
+// `tris` (indices into scratch_, each holding centre): each directed edge centre->x and x->centre
+// at most once, and the two triangles on an edge centre-x must not share their third corner (that
+// would be the same face twice). links = (#neighbours - #triangles): 0 for a closed fan, 1 for one open fan,
 // more for a split fan. `fan` receives the table of this fan's neighbours and their count;
 // neighbours also in the fan `prev` (null: none) are counted in fan.shared (a split's two fans:
 // their union is the old one-ring).
@@ -652,8 +652,8 @@ const char* ProgressiveMesh::check_collapse(uint32_t from, uint32_t to, uint32_t
         s.c[corner_index(s.c, to)] = q;
     }
     scratch_.resize(ns);
-    int alone = 0;  // third corners on no triangle but their edge triangle
-    for (int j = 0; j < ne; ++j) alone += ns_[e_third_[j]].cnt_a == 1 && ns_[e_third_[j]].cnt_b == 1;
+    int alone = 0;
+    for (int j = 0; j < ne; ++j) alone += third_leaves_ring(e_third_[j]);
     const long links = long(na + nb) - 2 - ne - alone - long(ns);
     if (twice_a && twice_b) why = "duplicate face";
     else if (links > 1) why = "non-manifold vertex";
@@ -1001,14 +1001,10 @@ void ProgressiveMesh::leaves_in(const XYBox& region, std::vector<uint32_t>& out)
 
 void ProgressiveMesh::collapse_ring(uint32_t from, uint32_t to, CollapseRing& ring) const {
     ring.nodes.clear();
-    // A third corner on no triangle but its edge triangle leaves the ring (as counted in
-    // check_collapse); every other neighbour of from or to is on a triangle that stays.
-    const auto alone = [&](uint32_t c) {
-        return (c == e_third_[0] || c == e_third_[1]) && ns_[c].cnt_a == 1 && ns_[c].cnt_b == 1;
-    };
+    // every neighbour of from or to but the third corners that leave it is on a triangle that stays
     for (uint32_t i = 0; i < ring_nb_; ++i) {
         const uint32_t c = ring_b_[i];
-        if (c != from && !alone(c)) ring.nodes.push_back(c);
+        if (c != from && !((c == e_third_[0] || c == e_third_[1]) && third_leaves_ring(c))) ring.nodes.push_back(c);
     }
     ring.kept = ring.nodes.size();
     for (uint32_t i = 0; i < ring_na_; ++i) {

@@ -361,6 +361,9 @@ private:
     void reserve_nodes(size_t n);
     uint32_t leaf_of(uint32_t c) const { return c == q_id_ ? q_leaf_ : nodes_[c].position_leaf; }
     Vec3 pos_of(uint32_t c) const { return c == q_id_ ? npos_[q_src_] : npos_[c]; }
+    // During a collapse check: a third corner on no triangle but its edge triangle (so it leaves
+    // the new node's one-ring).
+    bool third_leaves_ring(uint32_t third) const { return ns_[third].cnt_a == 1 && ns_[third].cnt_b == 1; }
     void prefetch_node(uint32_t v) const {  // a 64-byte record: one or two cache lines
         const char* at = reinterpret_cast<const char*>(&nodes_[v]);
         __builtin_prefetch(at);

@@ -16,7 +16,6 @@ struct Entry {
     uint32_t from, to;
 };
 
-
 // A refused target stays refused until the moving node's one-ring changes; a target skipped by
 // the end-game rule (kEndGame set) until the next full rescan.
 constexpr uint32_t kEndGame = 0x80000000u;
@@ -217,8 +216,8 @@ private:
     // (CollapseCost::by_target_position), n -> node costs the same, and its key is the same (the
     // node carries kept_node's position leaf), so it cannot come before n's entry: its cost is not
     // even asked for, and an entry onto kept_node is renamed onto the node in place, still n's best
-    // (on the bunny, half of the entries left pointing at a collapsed node were such; each cost a
-    // walk of n's one-ring when it came to the top). This spares the neighbours' own data (QEM:
+    // (left pointing at the collapsed node, such entries were half of those that came to the top
+    // stale on the bunny, each then costing a walk of n's one-ring). This spares the neighbours' own data (QEM:
     // their quadrics) for all but the moved node's neighbours (the rest of the ring).
     void after_collapse(uint32_t node, uint32_t kept_node) {
         const std::vector<uint32_t>& ring = collapsed_ring_.nodes;
@@ -229,7 +228,7 @@ private:
         costs_.resize(k);
         cost_.costs_from(pm_, node, ring.data(), k, costs_.data());
         for (uint32_t n : ring)
-            if (node_[n].pos != kNone) __builtin_prefetch(&heap_[node_[n].pos]);
+            if (const uint32_t at = node_[n].pos; at != kNone) __builtin_prefetch(&heap_[at]);
         Entry best{0, kNone, kNone};
         for (size_t i = 0; i < k; ++i) offer(best, {static_cast<float>(costs_[i]), node, ring[i]});
         if (best.from != kNone) set(node, best);
